@@ -1,0 +1,1 @@
+"""Analysis of run ledgers: loading, metrics, tables, figures and reports."""

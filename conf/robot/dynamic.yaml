@@ -1,0 +1,2 @@
+# Turtlebot 2-like URDF: two driven wheels and casters under pybullet physics.
+mode: dynamic

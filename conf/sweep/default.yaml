@@ -1,0 +1,4 @@
+name: default
+axes: {}
+seeds: 1
+seed_start: 0

@@ -1,0 +1,56 @@
+"""The `navtuner` command line: wires sub-commands, holds no logic.
+
+Heavy libraries (torch, pybullet, matplotlib) are imported inside the commands
+that need them, so `navtuner --help` stays fast.
+"""
+
+from __future__ import annotations
+
+import importlib
+import sys
+from typing import Annotated
+
+import typer
+
+from navtuner_cli import __version__
+from navtuner_cli.errors import NavTunerError
+
+app = typer.Typer(
+    name="navtuner",
+    help="NavTuner: learn to tune a hierarchical navigation stack online, in simulation.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+    context_settings={"help_option_names": ["-h", "--help"]},
+)
+
+# Sub-command modules under navtuner_cli.commands; each defines register(app).
+COMMANDS = ()
+
+
+def _version(value: bool) -> None:
+    if value:
+        typer.echo(f"navtuner {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _root(
+    version: Annotated[
+        bool,
+        typer.Option("--version", callback=_version, is_eager=True, help="Print the version and exit."),
+    ] = False,
+) -> None:
+    """NavTuner: learn to tune a hierarchical navigation stack online, in simulation."""
+
+
+for _name in COMMANDS:
+    importlib.import_module(f"navtuner_cli.commands.{_name}").register(app)
+
+
+def main(argv: list[str] | None = None) -> None:
+    try:
+        app(args=argv, standalone_mode=True)
+    except NavTunerError as exc:
+        typer.echo(f"error: {exc}", err=True)
+        sys.exit(exc.exit_code)

@@ -1,0 +1,165 @@
+"""Config composition: Hydra overrides in, validated typed specs out.
+
+The schema is the dataclasses of `navtuner_cli.spec` plus the orchestration
+sections (executor, sweep, paths), registered in Hydra's ConfigStore so an
+unknown key or a wrong type fails with a one-line `NavTunerError` naming it.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from navtuner_cli.errors import NavTunerError
+from navtuner_cli.spec import (
+    EpisodeSettings,
+    EpisodeSpec,
+    ObstacleSpec,
+    PlannerSpec,
+    RobotSpec,
+    SensorSpec,
+    TunerSpec,
+    WorldSpec,
+)
+
+
+@dataclass
+class ExecutorSpec:
+    kind: str = "local"  # local | dask
+    n_jobs: int = 0  # local: worker processes; 0 = all cores
+    backend: str = "loky"  # joblib backend for local execution
+    address: str = ""  # dask: scheduler address, tcp://HOST:PORT
+    connect_timeout: float = 10.0  # dask: seconds to wait for the scheduler [s]
+
+
+@dataclass
+class SweepSpec:
+    name: str = "default"
+    axes: dict[str, Any] = field(default_factory=dict)
+    seeds: Any = 1  # a count (starting at seed_start) or a list of seeds
+    seed_start: int = 0
+
+
+@dataclass
+class PathsSpec:
+    runs_dir: str = "runs"
+
+
+@dataclass
+class NavTunerConfig:
+    world: WorldSpec = field(default_factory=WorldSpec)
+    obstacles: ObstacleSpec = field(default_factory=ObstacleSpec)
+    robot: RobotSpec = field(default_factory=RobotSpec)
+    sensor: SensorSpec = field(default_factory=SensorSpec)
+    planner: PlannerSpec = field(default_factory=PlannerSpec)
+    tuner: TunerSpec = field(default_factory=TunerSpec)
+    episode: EpisodeSettings = field(default_factory=EpisodeSettings)
+    executor: ExecutorSpec = field(default_factory=ExecutorSpec)
+    sweep: SweepSpec = field(default_factory=SweepSpec)
+    paths: PathsSpec = field(default_factory=PathsSpec)
+    seed: int = 0
+
+
+def conf_dir() -> Path:
+    """The Hydra config directory, from a wheel (package data) or a source tree."""
+    here = Path(__file__).resolve().parent
+    for candidate in (here / "conf", here.parent / "conf"):
+        if (candidate / "config.yaml").is_file():
+            return candidate
+    raise NavTunerError(f"cannot find the config directory next to {here}")
+
+
+_registered = False
+
+
+def register_schema() -> None:
+    global _registered
+    if _registered:
+        return
+    from hydra.core.config_store import ConfigStore
+
+    ConfigStore.instance().store(name="navtuner_schema", node=NavTunerConfig)
+    _registered = True
+
+
+def compose(overrides: list[str] | tuple[str, ...] = (), config_name: str = "config"):
+    """Compose the config with Hydra overrides; return a validated DictConfig."""
+    from hydra import compose as hydra_compose
+    from hydra import initialize_config_dir
+    from hydra.core.global_hydra import GlobalHydra
+    from omegaconf import OmegaConf
+
+    register_schema()
+    GlobalHydra.instance().clear()
+    try:
+        with initialize_config_dir(config_dir=str(conf_dir()), version_base="1.3"):
+            cfg = hydra_compose(config_name=config_name, overrides=list(overrides))
+        OmegaConf.resolve(cfg)
+    except NavTunerError:
+        raise
+    except Exception as exc:  # Hydra / OmegaConf errors: one line for the user
+        raise NavTunerError(_one_line(exc)) from None
+    finally:
+        GlobalHydra.instance().clear()
+    return cfg
+
+
+def to_object(cfg) -> NavTunerConfig:
+    from omegaconf import OmegaConf
+
+    try:
+        obj = OmegaConf.to_object(cfg)
+    except Exception as exc:
+        raise NavTunerError(_one_line(exc)) from None
+    return obj
+
+
+def episode_spec(cfg) -> EpisodeSpec:
+    """The episode part of a composed config as a plain `EpisodeSpec`."""
+    obj = cfg if isinstance(cfg, NavTunerConfig) else to_object(cfg)
+    return EpisodeSpec(
+        world=obj.world,
+        obstacles=obj.obstacles,
+        robot=obj.robot,
+        sensor=obj.sensor,
+        planner=obj.planner,
+        tuner=obj.tuner,
+        episode=obj.episode,
+        seed=int(obj.seed),
+    )
+
+
+def load_spec(overrides: list[str] | tuple[str, ...] = ()) -> EpisodeSpec:
+    return episode_spec(compose(overrides))
+
+
+_SWEEP_NAME = re.compile(r"^[A-Za-z0-9_.-]+$")
+
+
+def check_sweep_name(name: str) -> str:
+    if not _SWEEP_NAME.match(name) or name in {".", ".."}:
+        raise NavTunerError(
+            f"bad sweep name {name!r}: use only letters, digits, '_', '.', '-'"
+        )
+    return name
+
+
+def runs_dir(cfg) -> Path:
+    return Path(os.path.expanduser(str(cfg.paths.runs_dir)))
+
+
+def _one_line(exc: BaseException) -> str:
+    text = str(exc).strip() or type(exc).__name__
+    lines = [ln.strip() for ln in text.splitlines() if ln.strip()]
+    # OmegaConf appends "full_key: ..., object_type=..." lines; keep the message and the key.
+    head = lines[0] if lines else type(exc).__name__
+    key = next((ln for ln in lines[1:] if ln.startswith("full_key:")), "")
+    if key and key.split(":", 1)[1].strip() and key.split(":", 1)[1].strip() not in head:
+        head = f"{head} ({key})"
+    cause = exc.__cause__
+    if cause is not None and str(cause).strip() and str(cause).strip() not in head:
+        head = f"{head}: {str(cause).strip().splitlines()[0]}"
+    return head

@@ -1,0 +1,1 @@
+"""Episode running, grid expansion, executors and the run ledger."""

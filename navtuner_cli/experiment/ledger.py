@@ -1,0 +1,150 @@
+"""The run ledger: one SQLite file per run directory, one row per finished episode.
+
+Why SQLite: it is in the standard library, a committed transaction is atomic
+and durable under `kill -9` (WAL journal), and the UNIQUE primary key on the
+spec hash makes a duplicate record impossible, even when several Hydra
+multirun jobs append to the same ledger at once. Parquet parts would need a
+manifest and a compaction step to give the same guarantees.
+"""
+
+from __future__ import annotations
+
+import json
+import socket
+import sqlite3
+import time
+from collections.abc import Iterator
+from pathlib import Path
+
+from navtuner_cli.errors import NavTunerError
+
+LEDGER_NAME = "ledger.sqlite"
+
+_SCHEMA = """
+CREATE TABLE IF NOT EXISTS episodes (
+    key TEXT PRIMARY KEY,
+    status TEXT NOT NULL CHECK (status IN ('done', 'error')),
+    axes TEXT NOT NULL,
+    spec TEXT NOT NULL,
+    result TEXT,
+    error TEXT,
+    finished_at REAL NOT NULL,
+    host TEXT
+);
+CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
+"""
+
+
+class Ledger:
+    """Append-mostly store of episode records keyed by the spec hash."""
+
+    def __init__(self, path: Path | str, create: bool = True):
+        path = Path(path)
+        if path.is_dir():
+            path = path / LEDGER_NAME
+        if not create and not path.is_file():
+            raise NavTunerError(f"no ledger at {path}")
+        self.path = path
+        try:
+            self._db = sqlite3.connect(str(path), timeout=60.0, isolation_level=None)
+            self._db.execute("PRAGMA journal_mode=WAL")
+            self._db.execute("PRAGMA synchronous=NORMAL")
+            self._db.execute("PRAGMA busy_timeout=60000")
+            if create:
+                self._db.executescript(_SCHEMA)
+            else:
+                self._db.execute("SELECT count(*) FROM episodes").fetchone()
+        except sqlite3.DatabaseError as exc:
+            raise NavTunerError(f"unreadable ledger {path}: {exc}") from None
+
+    def close(self) -> None:
+        self._db.close()
+
+    def __enter__(self) -> Ledger:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    # --- writing -------------------------------------------------------------
+    def record(
+        self,
+        key: str,
+        axes: dict,
+        spec: dict,
+        result: dict | None = None,
+        error: str | None = None,
+    ) -> None:
+        """Record one finished episode atomically (replacing an earlier error)."""
+        status = "done" if error is None else "error"
+        row = (
+            key,
+            status,
+            json.dumps(axes, sort_keys=True, default=str),
+            json.dumps(spec, sort_keys=True, default=str),
+            None if result is None else json.dumps(result, default=_json_default),
+            error,
+            time.time(),
+            socket.gethostname(),
+        )
+        with self._db:  # one transaction: the row is there whole or not at all
+            self._db.execute("BEGIN IMMEDIATE")
+            self._db.execute(
+                "INSERT INTO episodes (key, status, axes, spec, result, error, finished_at, host)"
+                " VALUES (?, ?, ?, ?, ?, ?, ?, ?)"
+                " ON CONFLICT(key) DO UPDATE SET status=excluded.status, axes=excluded.axes,"
+                " spec=excluded.spec, result=excluded.result, error=excluded.error,"
+                " finished_at=excluded.finished_at, host=excluded.host"
+                " WHERE episodes.status = 'error'",
+                row,
+            )
+
+    def set_meta(self, key: str, value) -> None:
+        with self._db:
+            self._db.execute(
+                "INSERT OR REPLACE INTO meta (key, value) VALUES (?, ?)",
+                (key, json.dumps(value, sort_keys=True, default=str)),
+            )
+
+    # --- reading -------------------------------------------------------------
+    def get_meta(self, key: str, default=None):
+        row = self._db.execute("SELECT value FROM meta WHERE key = ?", (key,)).fetchone()
+        return default if row is None else json.loads(row[0])
+
+    def keys(self, status: str | None = None) -> set[str]:
+        if status is None:
+            rows = self._db.execute("SELECT key FROM episodes")
+        else:
+            rows = self._db.execute("SELECT key FROM episodes WHERE status = ?", (status,))
+        return {r[0] for r in rows}
+
+    def count(self, status: str | None = None) -> int:
+        return len(self.keys(status))
+
+    def records(self) -> Iterator[dict]:
+        """Every record as {key, status, axes, spec, result, error, finished_at, host}."""
+        rows = self._db.execute(
+            "SELECT key, status, axes, spec, result, error, finished_at, host"
+            " FROM episodes ORDER BY finished_at, key"
+        )
+        for key, status, axes, spec, result, error, finished_at, host in rows:
+            yield {
+                "key": key,
+                "status": status,
+                "axes": json.loads(axes),
+                "spec": json.loads(spec),
+                "result": None if result is None else json.loads(result),
+                "error": error,
+                "finished_at": finished_at,
+                "host": host,
+            }
+
+
+def _json_default(obj):
+    import numpy as np
+
+    if isinstance(obj, np.generic):
+        return obj.item()
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    return str(obj)

@@ -1,0 +1,1 @@
+"""Learning: batch collection and best values, supervised training, DQN."""

@@ -1,0 +1,1 @@
+"""pybullet simulation of a Turtlebot 2 with a Kinect-like depth sensor."""

@@ -1,0 +1,146 @@
+"""Typed, plain-data descriptions of an experiment.
+
+These dataclasses are both the schema Hydra validates configs against
+(registered in `navtuner_cli.config`) and the values the lower layers receive.
+Nothing here imports Hydra: an `EpisodeSpec` can be rebuilt from a JSON dict in
+any worker process, and its hash identifies the episode in the run ledger.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+from dataclasses import dataclass, field
+from typing import Any
+
+
+@dataclass
+class WorldSpec:
+    name: str = "maze"  # maze | campus | sector | office
+    layout: int = 0  # maze wall configuration; 0 is the training maze
+    size: float = 20.0  # maze side [m]
+    block: float = 0.5  # wall block side [m]
+    maze_cells: int = 7  # maze cells per side before upsampling to blocks
+    holes: float | None = None  # fraction of interior wall blocks removed; None: from rho
+    max_obstacles: int = 200  # the world's 100 % obstacle quantity
+    data: str = ""  # data file of a fixed world (under conf/world/data), empty for maze
+    resolution: float = 0.05  # occupancy grid resolution [m]
+
+
+@dataclass
+class ObstacleSpec:
+    count: int | None = None  # exact number requested; overrides `fraction`
+    fraction: float = 0.0  # of the world's max_obstacles
+    rho: float = 1.0  # minimum inter-obstacle distance [m] (uniform placement)
+    placement: str = "uniform"  # uniform | nonuniform
+    regions: int = 5  # nonuniform: regions per side (5 x 5)
+    types: list[str] = field(default_factory=lambda: ["cylinder_r015"])
+    strict: bool = False  # a shortfall is an error instead of placing fewer
+    max_tries: int = 20000  # rejection-sampling budget (per region for nonuniform)
+    clearance: float = 0.5  # keep-out radius around start and goal [m]
+
+
+@dataclass
+class RobotSpec:
+    mode: str = "kinematic"  # kinematic | dynamic
+    radius: float = 0.177  # Kobuki footprint radius [m]
+    height: float = 0.4  # body height [m]
+    max_v: float = 0.5  # [m/s]
+    min_v: float = -0.1  # reverse limit [m/s]
+    max_w: float = 1.5  # [rad/s]
+    acc_v: float = 1.0  # [m/s^2]
+    acc_w: float = 3.0  # [rad/s^2]
+    dt: float = 0.02  # integration step [s]
+    sensor_height: float = 0.3  # depth sensor height above the floor [m]
+
+
+@dataclass
+class SensorSpec:
+    fov_deg: float = 60.0  # horizontal field of view [deg]
+    rays: int = 128  # columns of the depth scan
+    range_min: float = 0.05  # [m]
+    range_max: float = 5.5  # usable range [m]; rays without a return read range_max + 1
+    clip: float = 8.0  # hard clip of the sensor [m]
+
+
+@dataclass
+class PlannerSpec:
+    # The 7 tunable parameters (defaults DV, REFERENCE section 2).
+    max_depth: float = 3.0
+    planner_frequency: float = 1.0
+    selection_cost_hysteresis: float = 0.7
+    switching_blocking_period: float = 0.0
+    selection_prefer_initial_plan: float = 0.95
+    inflation_dist: float = 0.2
+    feasibility_check_no_poses: int = 5
+    # Fixed settings.
+    min_obstacle_dist: float = 0.21  # [m]
+    local_rate: float = 5.0  # local planning rate [Hz]
+    egocircle_bins: int = 512
+    costmap_resolution: float = 0.05  # [m]
+    goal_tolerance: float = 0.1  # [m]
+
+
+@dataclass
+class TunerSpec:
+    name: str = "fixed"  # preset name, recorded in results
+    kind: str = "fixed"  # fixed | oracle | classifier | regressor | dqn
+    arch: str = "mlp"  # linear | mlp | cnn (supervised and dqn trunks)
+    space: str = "2d"  # 2d | 7d
+    init: str = "scratch"  # scratch | warm (dqn)
+    model: str = ""  # path of a trained model; empty: latest of this name under runs/
+    best_values: str = ""  # path of best_values.json (oracle)
+    observation: str = "egocircle"  # egocircle | scan
+    params: dict[str, Any] = field(default_factory=dict)  # fixed tuner: overrides of DV
+
+
+@dataclass
+class EpisodeSettings:
+    timeout: float = 300.0  # sim time limit [s]
+    tuner_period: float = 2.0  # tuner call period [s]; first call at one period
+    no_progress_timeout: float = 0.0  # [s] end as `stuck` without progress; 0 disables
+    record_trace: bool = True  # keep the driven path and the parameter trace
+
+
+@dataclass
+class EpisodeSpec:
+    """Everything that determines one episode; same spec => same result."""
+
+    world: WorldSpec = field(default_factory=WorldSpec)
+    obstacles: ObstacleSpec = field(default_factory=ObstacleSpec)
+    robot: RobotSpec = field(default_factory=RobotSpec)
+    sensor: SensorSpec = field(default_factory=SensorSpec)
+    planner: PlannerSpec = field(default_factory=PlannerSpec)
+    tuner: TunerSpec = field(default_factory=TunerSpec)
+    episode: EpisodeSettings = field(default_factory=EpisodeSettings)
+    seed: int = 0
+
+    def to_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+    @classmethod
+    def from_dict(cls, data: dict) -> EpisodeSpec:
+        parts = {}
+        for name, value in data.items():
+            if name == "seed":
+                parts[name] = int(value)
+            else:
+                parts[name] = _SECTION_TYPES[name](**value)
+        return cls(**parts)
+
+    def key(self) -> str:
+        """Stable hash of the spec: the episode's identity in a ledger."""
+        blob = json.dumps(self.to_dict(), sort_keys=True, separators=(",", ":"), default=str)
+        return hashlib.sha256(blob.encode()).hexdigest()[:32]
+
+
+_SECTION_TYPES = {
+    "world": WorldSpec,
+    "obstacles": ObstacleSpec,
+    "robot": RobotSpec,
+    "sensor": SensorSpec,
+    "planner": PlannerSpec,
+    "tuner": TunerSpec,
+    "episode": EpisodeSettings,
+}

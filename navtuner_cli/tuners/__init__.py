@@ -1,0 +1,1 @@
+"""Tuners: choose the planner parameters online from what the robot senses."""
