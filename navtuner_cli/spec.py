@@ -25,7 +25,7 @@ class WorldSpec:
     holes: float | None = None  # fraction of interior wall blocks removed; None: from rho
     max_obstacles: int = 200  # the world's 100 % obstacle quantity
     data: str = ""  # data file of a fixed world (under conf/world/data), empty for maze
-    resolution: float = 0.05  # occupancy grid resolution [m]
+    resolution: float = 0.05  # occupancy grid / costmap resolution [m]
 
 
 @dataclass
@@ -78,7 +78,6 @@ class PlannerSpec:
     min_obstacle_dist: float = 0.21  # [m]
     local_rate: float = 5.0  # local planning rate [Hz]
     egocircle_bins: int = 512
-    costmap_resolution: float = 0.05  # [m]
     goal_tolerance: float = 0.1  # [m]
 
 

@@ -9,5 +9,4 @@ feasibility_check_no_poses: 5
 min_obstacle_dist: 0.21
 local_rate: 5.0
 egocircle_bins: 512
-costmap_resolution: 0.05
 goal_tolerance: 0.1
