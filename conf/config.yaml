@@ -12,7 +12,20 @@ defaults:
   - executor: local
   - sweep: default
   - _self_
+  # A preset of conf/experiment/ (`experiment=smoke`) patches anything above.
+  - optional experiment: null
 
 seed: 0
 paths:
   runs_dir: runs
+
+# Hydra's own files (multirun only) stay inside the sweep's folder; the working
+# directory does not change.
+hydra:
+  job:
+    chdir: false
+  run:
+    dir: ${paths.runs_dir}/${sweep.name}/.hydra/run
+  sweep:
+    dir: ${paths.runs_dir}/${sweep.name}/.hydra
+    subdir: ${hydra.job.num}

@@ -25,7 +25,7 @@ app = typer.Typer(
 )
 
 # Sub-command modules under navtuner_cli.commands; each defines register(app).
-COMMANDS = ()
+COMMANDS = ("world", "run", "sweep", "report", "bench")
 
 
 def _version(value: bool) -> None:

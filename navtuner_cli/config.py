@@ -41,6 +41,7 @@ class SweepSpec:
     axes: dict[str, Any] = field(default_factory=dict)
     seeds: Any = 1  # a count (starting at seed_start) or a list of seeds
     seed_start: int = 0
+    episode_fn: str = "navtuner_cli.experiment.episode:run_episode"  # module:function
 
 
 @dataclass
@@ -96,7 +97,7 @@ def compose(overrides: list[str] | tuple[str, ...] = (), config_name: str = "con
     GlobalHydra.instance().clear()
     try:
         with initialize_config_dir(config_dir=str(conf_dir()), version_base="1.3"):
-            cfg = hydra_compose(config_name=config_name, overrides=list(overrides))
+            cfg = hydra_compose(config_name=config_name, overrides=normalize_overrides(overrides))
         OmegaConf.resolve(cfg)
     except NavTunerError:
         raise
@@ -105,6 +106,22 @@ def compose(overrides: list[str] | tuple[str, ...] = (), config_name: str = "con
     finally:
         GlobalHydra.instance().clear()
     return cfg
+
+
+def normalize_overrides(overrides: list[str] | tuple[str, ...]) -> list[str]:
+    """Let `sweep.axes={...}` and `sweep.axes.KEY=[...]` add axes.
+
+    Hydra merges a dict override into the existing (struct) dict, so a plain
+    override could not introduce a new axis; the force-add form merges the given
+    axes into those of the config (a preset's axes stay unless replaced; remove
+    one with `~sweep.axes.KEY`).
+    """
+    out = []
+    for ov in overrides:
+        if ov.startswith("sweep.axes=") or ov.startswith("sweep.axes."):
+            ov = "++" + ov
+        out.append(ov)
+    return out
 
 
 def to_object(cfg) -> NavTunerConfig:

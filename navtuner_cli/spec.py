@@ -53,6 +53,10 @@ class RobotSpec:
     acc_w: float = 3.0  # [rad/s^2]
     dt: float = 0.02  # integration step [s]
     sensor_height: float = 0.3  # depth sensor height above the floor [m]
+    # Dynamic mode only (Kobuki base).
+    wheel_radius: float = 0.035  # [m]
+    wheel_separation: float = 0.23  # [m]
+    mass: float = 6.3  # whole robot [kg]
 
 
 @dataclass
@@ -79,6 +83,58 @@ class PlannerSpec:
     local_rate: float = 5.0  # local planning rate [Hz]
     egocircle_bins: int = 512
     goal_tolerance: float = 0.1  # [m]
+    # egoTEB-style local planner internals (navtuner_cli/nav/local_planner.py).
+    egocircle_points_per_bin: int = 3
+    gap_max_width: float = 1.5707963267948966  # wider gaps are split [rad]
+    band_spacing: float = 0.15  # pose spacing: TEB dt_ref 0.3 s at max_v [m]
+    max_band_poses: int = 40
+    optimisation_iterations: int = 6
+    max_step: float = 0.25  # per-iteration pose displacement cap [m]
+    weight_time: float = 1.0
+    weight_obstacle: float = 50.0
+    weight_inflation: float = 1.0
+    weight_kinematics_nh: float = 2.0
+    selection_obst_cost_scale: float = 100.0
+    class_match_margin: int = 8  # bins
+    hash_cell: float = 0.25  # obstacle lookup grid cell [m]
+    costmap_inflation_radius: float = 0.5  # cost decays to zero at this distance [m]
+    costmap_cost_scaling: float = 10.0  # exponential decay rate of the inflation cost [1/m]
+
+
+@dataclass
+class SupervisedSpec:
+    """Batch training of the classifier / regressor tuners."""
+
+    epochs: int = 60
+    lr: float = 1e-3
+    optimizer: str = "adam"  # adam | sgd (the paper: SGD)
+    momentum: float = 0.9  # sgd only
+    weight_decay: float = 0.0
+    batch_size: int = 128
+    val_fraction: float = 0.2  # held-out share of the samples, split by `seed`
+
+
+@dataclass
+class DQNSpec:
+    """Branching Double-DQN training (REFERENCE sections 4 and 6)."""
+
+    lr: float = 5e-4  # Adam learning rate, passed to the optimiser
+    gamma: float = 0.99
+    buffer_size: int = 6400  # replay capacity [transitions]
+    batch_size: int = 128
+    target_sync: int = 100  # gradient updates between target-network copies
+    learning_starts: int = 500  # transitions stored before the first update
+    train_every: int = 1  # environment steps per gradient update
+    grad_clip: float = 10.0  # max global gradient norm
+    huber_delta: float = 1.0
+    reward_scale: float = 0.01  # rewards are multiplied by this inside the TD target
+    eps_start: float = 1.0
+    eps_end: float = 0.05
+    eps_decay_steps: int = 20000  # environment steps (tuner decisions) from start to end
+    eps_schedule: str = "linear"  # linear | exponential
+    rollouts: int = 1000  # training episodes in total
+    warm_rollouts: int = 200  # init=warm: the first rollouts clone the best values
+    checkpoint_every: int = 50  # rollouts between checkpoints
 
 
 @dataclass
@@ -92,6 +148,16 @@ class TunerSpec:
     best_values: str = ""  # path of best_values.json (oracle)
     observation: str = "egocircle"  # egocircle | scan
     params: dict[str, Any] = field(default_factory=dict)  # fixed tuner: overrides of DV
+    hidden: list[int] = field(default_factory=lambda: [256, 128])  # mlp / cnn trunk widths
+    supervised: SupervisedSpec = field(default_factory=SupervisedSpec)
+    dqn: DQNSpec = field(default_factory=DQNSpec)
+
+    def __post_init__(self) -> None:
+        # `EpisodeSpec.from_dict` hands nested sections over as plain dicts.
+        if isinstance(self.supervised, dict):
+            self.supervised = SupervisedSpec(**self.supervised)
+        if isinstance(self.dqn, dict):
+            self.dqn = DQNSpec(**self.dqn)
 
 
 @dataclass

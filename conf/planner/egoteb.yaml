@@ -10,3 +10,19 @@ min_obstacle_dist: 0.21
 local_rate: 5.0
 egocircle_bins: 512
 goal_tolerance: 0.1
+costmap_inflation_radius: 0.5
+costmap_cost_scaling: 10.0
+# egoTEB-style local planner internals (navtuner_cli/nav/local_planner.py).
+egocircle_points_per_bin: 3
+gap_max_width: 1.5707963267948966
+band_spacing: 0.15
+max_band_poses: 40
+optimisation_iterations: 6
+max_step: 0.25
+weight_time: 1.0
+weight_obstacle: 50.0
+weight_inflation: 1.0
+weight_kinematics_nh: 2.0
+selection_obst_cost_scale: 100.0
+class_match_margin: 8
+hash_cell: 0.25

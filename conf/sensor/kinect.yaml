@@ -1,4 +1,7 @@
-# Kinect-like depth sensor, 60 deg horizontal field of view.
+# Kinect-like depth sensor, 60 deg horizontal field of view, planar scan at
+# robot.sensor_height. 128 rays fill the 512-bin egocircle's 60 deg sector
+# (~85 bins) at ~1.5 rays per bin; the real sensor's 640 columns also work.
+# No return within range_max reads range_max + 1.
 fov_deg: 60.0
 rays: 128
 range_min: 0.05

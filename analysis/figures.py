@@ -1,0 +1,404 @@
+"""The study's figures: DataFrames in, matplotlib Figures out (no files, no pyplot state).
+
+Fig. 4 best value vs rho; Fig. 5 SR vs obstacles placed with 95 % Wilson
+intervals, and dSR bars; Figs. 6 / 7 path length / traversal time over each
+method's successes and over the runs all methods completed; Fig. 8 SR and dSR
+of egoTEB vs the NavTuner variants; DQN training curves.
+
+Functions taking episodes expect `metrics.evaluation_rows(df)` (a `scene`
+column); each raises ValueError when the data cannot make the figure, which
+the report turns into a note. Matplotlib is imported inside the functions, so
+importing `analysis` stays light.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from analysis import bestvalues, metrics, style, tables
+from navtuner_cli import params as P
+
+NAVTUNER_SYSTEMS = ("fixed", "dqn_2d_scratch", "dqn_2d_warm", "dqn_7d")
+
+
+def _new_figure(width: float, height: float):
+    from matplotlib.figure import Figure
+
+    return Figure(figsize=(width, height), layout="constrained")
+
+
+def _rc():
+    import matplotlib
+
+    return matplotlib.rc_context(style.rc())
+
+
+def _legend(fig, handles, labels, ncol: int | None = None) -> None:
+    if not handles:
+        return
+    ncol = ncol or min(len(labels), 4)
+    fig.legend(handles, labels, loc="outside upper center", ncol=ncol, handlelength=1.8)
+
+
+def _scenes(ev: pd.DataFrame) -> list[str]:
+    if ev.empty or "scene" not in ev:
+        raise ValueError("no evaluation episodes")
+    return metrics.scene_order(ev["scene"].unique())
+
+
+def _xticks(ax, levels: pd.DataFrame) -> None:
+    xs = levels["placed"].to_numpy(dtype=float)
+    xs = xs[np.isfinite(xs)]
+    if xs.size:
+        ax.set_xticks(np.unique(np.round(xs, 1)))
+        ax.xaxis.set_major_formatter("{x:.0f}")
+
+
+# --- Fig. 4 -----------------------------------------------------------------------------------
+
+
+def best_values(table: dict):
+    """Fig. 4: best value of each parameter vs spacing rho, one panel per parameter."""
+    bestvalues.validate(table)
+    names = [n for n in P.NAMES if n in table["parameters"]]
+    rows, cols = style.grid_shape(len(names))
+    with _rc():
+        fig = _new_figure(style.PANEL_WIDTH * cols, 0.75 * style.PANEL_HEIGHT * rows + 0.2)
+        axes = fig.subplots(rows, cols, squeeze=False, sharex=True)
+        rhos = np.asarray(table["rhos"], dtype=float)
+        for i, name in enumerate(names):
+            ax = axes.flat[i]
+            best = np.asarray(table["parameters"][name]["best"], dtype=float)
+            ax.plot(rhos, best, marker="o", color=style.tuner_color("oracle"), linestyle="-")
+            bins = np.asarray(P.BINS[name], dtype=float)
+            if name == "planner_frequency":
+                ax.set_yscale("log", base=2)
+                ax.set_yticks(bins, [_frac(b) for b in bins])
+                ax.minorticks_off()
+            else:
+                lo, hi = bins.min(), bins.max()
+                ax.set_ylim(lo - 0.05 * (hi - lo), hi + 0.05 * (hi - lo))
+                ticks = bins if len(bins) <= 6 else bins[::2]
+                ax.set_yticks(ticks)
+            ax.set_ylabel(style.param_label(name))
+            ax.set_xticks(rhos)
+            ax.set_title(f"best {P.SYMBOLS[name]}")
+        for ax in axes.flat[len(names) :]:
+            ax.set_visible(False)
+        for ax in axes[-1]:
+            ax.set_xlabel("obstacle spacing rho (m)")
+        for i in range(len(names), rows * cols):
+            r = i // cols
+            if r > 0:
+                axes[r - 1, i % cols].set_xlabel("obstacle spacing rho (m)")
+                axes[r - 1, i % cols].xaxis.set_tick_params(labelbottom=True)
+    return fig
+
+
+def _frac(v: float) -> str:
+    if v >= 1:
+        return f"{v:g}"
+    return f"1/{round(1 / v):d}"
+
+
+# --- Fig. 5 -----------------------------------------------------------------------------------
+
+
+def success_rate(ev: pd.DataFrame):
+    """Fig. 5: top, SR vs obstacles placed per scene (one line per tuner, 95 % Wilson
+    intervals); bottom, dSR bars grouped by scene, one bar per tuner."""
+    scenes = _scenes(ev)
+    stats = tables.success_table(ev)
+    delta = tables.delta_table(stats)
+    tuners = style.tuner_order(stats["tuner"].unique())
+    rows, cols = style.grid_shape(len(scenes))
+    with _rc():
+        fig = _new_figure(
+            style.PANEL_WIDTH * cols, style.PANEL_HEIGHT * rows + 0.8 * style.PANEL_HEIGHT + 0.5
+        )
+        gs = fig.add_gridspec(rows + 1, cols, height_ratios=[1.0] * rows + [0.8])
+        handles: dict[str, object] = {}
+        for i, scene in enumerate(scenes):
+            ax = fig.add_subplot(gs[i // cols, i % cols])
+            s = stats[stats["scene"] == scene]
+            present = [t for t in tuners if t in set(s["tuner"])]
+            xs = s["placed"].to_numpy(float)
+            lo, hi = (np.nanmin(xs), np.nanmax(xs)) if np.isfinite(xs).any() else (0.0, 0.0)
+            span = hi - lo if hi > lo else max(abs(hi), 20.0)
+            step = 0.02 * span  # dodge so the intervals of different tuners stay apart
+            for j, t in enumerate(present):
+                st = style.tuner_style(t)
+                c = s[s["tuner"] == t].sort_values("placed")
+                x = c["placed"].to_numpy(float) + (j - (len(present) - 1) / 2) * step
+                y = 100 * c["sr"].to_numpy(float)
+                err = 100 * np.vstack([c["sr"] - c["sr_lo"], c["sr_hi"] - c["sr"]])
+                h = ax.errorbar(
+                    x, y, yerr=err, color=st.color, marker=st.marker, linestyle=st.linestyle,
+                    capsize=0, elinewidth=0.6, label=st.label,
+                )  # fmt: skip
+                handles.setdefault(t, h)
+            if hi <= lo:
+                ax.set_xlim(lo - 0.5 * span, hi + 0.5 * span)
+            ax.set_title(metrics.scene_label(scene))
+            ax.set_ylim(-3, 103)
+            _xticks(ax, s.drop_duplicates("fraction"))
+            ax.set_xlabel("obstacles placed")
+            if i % cols == 0:
+                ax.set_ylabel("success rate (%)")
+        bar = fig.add_subplot(gs[rows, :])
+        _delta_bars(bar, delta, scenes, tuners)
+        order = [t for t in tuners if t in handles]
+        _legend(fig, [handles[t] for t in order], [style.tuner_label(t) for t in order])
+    return fig
+
+
+def _delta_bars(ax, delta: pd.DataFrame, scenes: list[str], tuners: list[str]) -> None:
+    width = 0.8 / max(1, len(tuners))
+    for j, t in enumerate(tuners):
+        st = style.tuner_style(t)
+        d = delta[delta["tuner"] == t].set_index("scene")
+        xs, ys = [], []
+        for i, scene in enumerate(scenes):
+            if scene in d.index and np.isfinite(d.loc[scene, "dSR (%)"]):
+                xs.append(i + (j - (len(tuners) - 1) / 2) * width)
+                ys.append(d.loc[scene, "dSR (%)"])
+        if xs:
+            ax.bar(xs, ys, width=width * 0.92, color=st.color, label=st.label)
+    for i, scene in enumerate(scenes):
+        if not np.isfinite(delta.loc[delta["scene"] == scene, "dSR (%)"]).any():
+            ax.text(i, 0.0, "one level: no dSR", ha="center", va="bottom", color="0.4")
+    ax.set_xticks(range(len(scenes)), [metrics.scene_label(s) for s in scenes])
+    ax.set_ylabel("dSR (%)")
+    ax.set_xlim(-0.5, len(scenes) - 0.5)
+    ax.grid(axis="x", visible=False)
+    ax.set_title("SR difference between best and worst obstacle level")
+
+
+# --- Figs. 6 and 7 ----------------------------------------------------------------------------
+
+_METRIC_LABEL = {"path_length": "path length (m)", "time": "traversal time (s)"}
+
+
+def path_metric(ev: pd.DataFrame, metric: str = "path_length"):
+    """Figs. 6 / 7: `metric` vs obstacles placed; top rows over each method's successes,
+    bottom rows over the runs that every method of the scene completed."""
+    if metric not in _METRIC_LABEL:
+        raise ValueError(f"metric must be one of {sorted(_METRIC_LABEL)}")
+    scenes = _scenes(ev)
+    stats = tables.success_table(ev)
+    levels = stats.drop_duplicates(["scene", "fraction"])[["scene", "fraction", "placed"]]
+    common = metrics.common_success(ev, method="tuner", within=("scene",))
+    if common.empty:
+        common_stats = stats.iloc[0:0]
+    else:
+        common_stats = (
+            common.groupby(["scene", "fraction", "tuner"])[metric]
+            .agg(["mean", "size"])
+            .reset_index()
+            .rename(columns={"mean": metric, "size": "n"})
+            .merge(levels, on=["scene", "fraction"], how="left")
+        )
+    if stats[metric].notna().sum() == 0:
+        raise ValueError("no successful episodes")
+    tuners = style.tuner_order(stats["tuner"].unique())
+    rows, cols = style.grid_shape(len(scenes))
+    with _rc():
+        fig = _new_figure(style.PANEL_WIDTH * cols, 2 * style.PANEL_HEIGHT * rows + 0.6)
+        parts = fig.subfigures(2, 1)
+        handles: dict[str, object] = {}
+        sections = (
+            (stats, "Over the successful runs of each method"),
+            (common_stats, "Over the runs that all methods completed (same world, level, seed)"),
+        )
+        for sub, (data, heading) in zip(parts, sections, strict=True):
+            sub.suptitle(heading, fontweight="bold")
+            axes = sub.subplots(rows, cols, squeeze=False)
+            for i, scene in enumerate(scenes):
+                ax = axes[i // cols, i % cols]
+                s = data[data["scene"] == scene] if len(data) else data
+                for t in tuners:
+                    c = s[s["tuner"] == t].sort_values("placed") if len(s) else s
+                    if c.empty or c[metric].notna().sum() == 0:
+                        continue
+                    st = style.tuner_style(t)
+                    (h,) = ax.plot(
+                        c["placed"], c[metric], color=st.color, marker=st.marker,
+                        linestyle=st.linestyle, label=st.label,
+                    )  # fmt: skip
+                    handles.setdefault(t, h)
+                if s.empty or s[metric].notna().sum() == 0:
+                    ax.text(0.5, 0.5, "no run completed by all", transform=ax.transAxes,
+                            ha="center", va="center", color="0.4")  # fmt: skip
+                ax.set_title(metrics.scene_label(scene))
+                lv = levels[levels["scene"] == scene]
+                _xticks(ax, lv)
+                if len(lv) == 1 and np.isfinite(lv["placed"]).all():
+                    x0 = float(lv["placed"].iloc[0])
+                    ax.set_xlim(x0 - max(abs(x0), 20.0) * 0.5, x0 + max(abs(x0), 20.0) * 0.5)
+                ax.set_xlabel("obstacles placed")
+                if i % cols == 0:
+                    ax.set_ylabel(_METRIC_LABEL[metric])
+            for ax in axes.flat[len(scenes) :]:
+                ax.set_visible(False)
+        order = [t for t in tuners if t in handles]
+        _legend(fig, [handles[t] for t in order], [style.tuner_label(t) for t in order])
+    return fig
+
+
+def common_table(ev: pd.DataFrame) -> pd.DataFrame:
+    """Means over the runs all methods of a scene completed (the bottom rows of Figs. 6/7)."""
+    common = metrics.common_success(ev, method="tuner", within=("scene",))
+    if common.empty:
+        return pd.DataFrame(columns=["scene", "fraction", "tuner", "n", "path_length", "time"])
+    g = common.groupby(["scene", "fraction", "tuner"])
+    out = g[["path_length", "time"]].mean()
+    out.insert(0, "n", g.size())
+    return out.reset_index()
+
+
+# --- Fig. 8 -----------------------------------------------------------------------------------
+
+
+def navtuner_systems(ev: pd.DataFrame) -> list[str]:
+    present = set(ev["tuner"].unique()) if len(ev) else set()
+    return [t for t in NAVTUNER_SYSTEMS if t in present]
+
+
+def navtuner_table(ev: pd.DataFrame) -> pd.DataFrame:
+    """Per system and scene: mean SR over obstacle levels and dSR, in percent (Fig. 8)."""
+    systems = navtuner_systems(ev)
+    d = ev[ev["tuner"].isin(systems)]
+    if d.empty:
+        return pd.DataFrame(columns=["tuner", "scene", "SR mean (%)", "dSR (%)"])
+    delta = tables.delta_table(tables.success_table(d))
+    return delta[["tuner", "scene", "levels", "SR mean (%)", "dSR (%)"]]
+
+
+def navtuner(ev: pd.DataFrame):
+    """Fig. 8: SR (tall pale bars) and dSR (overlaid dark bars) per scene, grouped by
+    system: fixed egoTEB, 2D and 7D NavTuner; the numbers are printed on the bars."""
+    systems = navtuner_systems(ev)
+    if len(systems) < 2:
+        raise ValueError("needs the fixed tuner and a NavTuner (dqn_2d_*, dqn_7d) in the data")
+    table = navtuner_table(ev)
+    scenes = metrics.scene_order(table["scene"].unique())
+    n_bars = len(systems) * len(scenes)
+    cols = 1 if n_bars <= 12 else 2
+    letters = [metrics.scene_short(s) for s in scenes]
+    with _rc():
+        fig = _new_figure(style.PANEL_WIDTH * cols, style.PANEL_HEIGHT + 0.3)
+        ax = fig.add_subplot()
+        gap = 1.0
+        ticks, ticklabels, centers = [], [], []
+        x0 = 0.0
+        for t in systems:
+            st = style.tuner_style(t)
+            part = table[table["tuner"] == t].set_index("scene")
+            xs = []
+            for k, scene in enumerate(scenes):
+                x = x0 + k
+                xs.append(x)
+                ticks.append(x)
+                ticklabels.append(letters[k])
+                if scene not in part.index:
+                    continue
+                sr = float(part.loc[scene, "SR mean (%)"])
+                dsr = float(part.loc[scene, "dSR (%)"])
+                ax.bar(x, sr, width=0.85, color=st.color, alpha=0.3, edgecolor=st.color,
+                       linewidth=0.6)  # fmt: skip
+                top = max(sr, dsr) if np.isfinite(dsr) else sr
+                ax.text(x, top + 1.0, f"{sr:.0f}", ha="center", va="bottom",
+                        fontsize=style.FONT_MIN)  # fmt: skip
+                if np.isfinite(dsr):
+                    ax.bar(x, dsr, width=0.5, color=st.color)
+                    if dsr > sr - 9 and dsr >= 12:  # the SR label sits there: write inside
+                        ax.text(x, dsr - 1.0, f"{dsr:.0f}", ha="center", va="top",
+                                fontsize=style.FONT_MIN, color="white")  # fmt: skip
+                    else:
+                        ax.text(x, dsr + 1.0, f"{dsr:.0f}", ha="center", va="bottom",
+                                fontsize=style.FONT_MIN, color=st.color)  # fmt: skip
+            centers.append((float(np.mean(xs)), style.SYSTEM_LABELS.get(t, st.label)))
+            x0 += len(scenes) + gap
+        ax.set_xticks(ticks, ticklabels)
+        ax.tick_params(axis="x", length=0)
+        for c, label in centers:
+            ax.annotate(label, (c, 0), xycoords=("data", "axes fraction"), xytext=(0, -16),
+                        textcoords="offset points", ha="center", va="top")  # fmt: skip
+        ax.set_ylim(0, 112)
+        ax.set_yticks([0, 20, 40, 60, 80, 100])
+        ax.set_ylabel("SR / dSR (%)")
+        ax.grid(axis="x", visible=False)
+        ax.set_xlim(-0.7, x0 - gap - 0.3)
+    return fig
+
+
+# --- DQN training -----------------------------------------------------------------------------
+
+
+def training(logs: dict[str, pd.DataFrame], window: int | None = None):
+    """DQN training curves vs rollout: return (raw and running mean), SR over the
+    logged window, epsilon and loss; one colour per log."""
+    if not logs:
+        raise ValueError("no training logs")
+    with _rc():
+        fig = _new_figure(style.PANEL_WIDTH * 2, style.PANEL_HEIGHT * 2 + 0.3)
+        axes = fig.subplots(2, 2, sharex=True, squeeze=False)
+        ax_ret, ax_sr, ax_eps, ax_loss = axes.flat
+        handles, labels = [], []
+        positive_loss = True
+        for name, log in logs.items():
+            color = style.tuner_color(_tuner_of(name))
+            x = log["rollout"].to_numpy(float)
+            ret = log["return"].astype(float)
+            w = window or max(1, min(50, len(log) // 10))
+            ax_ret.plot(x, ret, color=color, alpha=0.25, linewidth=0.5)
+            (h,) = ax_ret.plot(x, ret.rolling(w, min_periods=1).mean(), color=color)
+            handles.append(h)
+            labels.append(name)
+            ax_sr.plot(x, 100 * log["sr_window"].astype(float), color=color)
+            ax_eps.plot(x, log["epsilon"].astype(float), color=color)
+            loss = log["loss"].astype(float)
+            ax_loss.plot(x, loss, color=color)
+            finite = loss[np.isfinite(loss)]
+            # log scale only when the loss spans decades; small ranges read better linear
+            positive_loss &= bool(
+                len(finite) and (finite > 0).all() and finite.max() > 30 * finite.min()
+            )
+        ax_ret.set_ylabel("episode return")
+        ax_ret.set_title("return (thin: per rollout, thick: running mean)")
+        ax_sr.set_ylabel("success rate (%)")
+        ax_sr.set_title("success rate over the logged window")
+        ax_sr.set_ylim(-3, 103)
+        ax_eps.set_ylabel("epsilon")
+        ax_eps.set_title("exploration rate")
+        ax_loss.set_ylabel("TD loss")
+        ax_loss.set_title("loss")
+        if positive_loss:
+            ax_loss.set_yscale("log")
+        for ax in axes[-1]:
+            ax.set_xlabel("rollout")
+        _legend(fig, handles, labels, ncol=min(len(labels), 3))
+    return fig
+
+
+def _tuner_of(name: str) -> str:
+    """The tuner preset a training log belongs to, when its folder name says so."""
+    for t in sorted(style.TUNERS, key=len, reverse=True):
+        if t in name:
+            return t
+    return name
+
+
+def save(fig, stem, formats=("png",)) -> list:
+    """Write `fig` as stem.<format> for each format; returns the paths."""
+    from pathlib import Path
+
+    stem = Path(stem)
+    stem.parent.mkdir(parents=True, exist_ok=True)
+    out = []
+    for fmt in formats:
+        path = stem.with_suffix(f".{fmt}")
+        fig.savefig(path, format=fmt, dpi=style.DPI, bbox_inches="tight", pad_inches=0.03)
+        out.append(path)
+    return out

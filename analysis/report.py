@@ -1,0 +1,454 @@
+"""The report: every table and figure the data allows, written to one folder with an index.
+
+`build(run_dirs, out, formats)` loads the ledgers, draws what the data
+contains, writes each table as CSV and Markdown and each figure in every
+requested format, and writes index.md and index.html embedding all of them
+with their numbers and the runs' metadata. What cannot be drawn for lack of
+data is listed as a note in the index, never an exception.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import html
+import json
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import pandas as pd
+
+from analysis import bestvalues, figures, loading, metrics, style, tables
+from navtuner_cli.errors import NavTunerError
+
+FORMATS = ("png", "pdf", "svg")
+
+
+@dataclass
+class Table:
+    name: str  # file stem
+    title: str
+    frame: pd.DataFrame
+    digits: int | dict = 1
+    caption: str = ""
+
+
+@dataclass
+class Item:
+    """One section of the report: a figure and/or tables, with a caption."""
+
+    id: str
+    title: str
+    caption: str = ""
+    figure: str | None = None  # file stem of the figure
+    tables: list[Table] = field(default_factory=list)
+
+
+@dataclass
+class Report:
+    out: Path
+    files: list[Path] = field(default_factory=list)
+    items: list[Item] = field(default_factory=list)
+    notes: list[str] = field(default_factory=list)  # what could not be drawn, and why
+    episodes: int = 0
+    errors: int = 0
+
+
+def parse_formats(text: str | list[str] | tuple[str, ...]) -> tuple[str, ...]:
+    parts = text.split(",") if isinstance(text, str) else list(text)
+    fmts = tuple(dict.fromkeys(p.strip().lower().lstrip(".") for p in parts if p.strip()))
+    bad = [f for f in fmts if f not in FORMATS]
+    if not fmts or bad:
+        raise NavTunerError(
+            f"unknown figure format {(bad or [text])[0]!r}; use {', '.join(FORMATS)}"
+        )
+    return fmts
+
+
+def default_out(run_dirs) -> Path:
+    first = Path(list(run_dirs)[0])
+    return (first.parent if first.is_file() else first) / "report"
+
+
+def build(
+    run_dirs,
+    out: Path | str | None = None,
+    formats=("png",),
+    progress: Callable[[str], None] | None = None,
+) -> Report:
+    """Load `run_dirs`, write the report into `out` (default: first run dir / report)."""
+    run_dirs = [Path(p) for p in ([run_dirs] if isinstance(run_dirs, str | Path) else run_dirs)]
+    formats = parse_formats(formats)
+    say = progress or (lambda _msg: None)
+    say("reading ledgers")
+    df = loading.load(run_dirs)
+    out = Path(out) if out is not None else default_out(run_dirs)
+    out.mkdir(parents=True, exist_ok=True)
+    rep = Report(out=out, episodes=len(df), errors=int((df["status"] == "error").sum()))
+    rep.notes.extend(df.attrs.get("notes", []))
+    ev = metrics.evaluation_rows(df)
+
+    def write_table(t: Table) -> None:
+        t.frame.to_csv(out / f"{t.name}.csv", index=False)
+        caption = f"\n{t.caption}\n" if t.caption else ""
+        (out / f"{t.name}.md").write_text(
+            f"**{t.title}**\n\n{tables.to_markdown(t.frame, t.digits)}{caption}"
+        )
+        rep.files += [out / f"{t.name}.csv", out / f"{t.name}.md"]
+
+    sections: list[tuple[str, Callable[[], tuple[Item, Callable | None]]]] = [
+        ("Table I", lambda: _table1(df)),
+        ("Table II", lambda: _table2(ev)),
+        ("Fig. 4", lambda: _fig4(df, run_dirs, rep.notes)),
+        ("Fig. 5", lambda: _fig5(ev)),
+        ("Fig. 6", lambda: _fig67(ev, 6, "path_length", "path length")),
+        ("Fig. 7", lambda: _fig67(ev, 7, "time", "traversal time")),
+        ("Fig. 8", lambda: _fig8(ev)),
+        ("DQN training", lambda: _training(run_dirs, rep.notes)),
+    ]
+    for label, make in sections:
+        say(f"drawing {label}")
+        try:
+            item, draw = make()
+            fig = draw() if draw is not None else None
+        except (ValueError, NavTunerError) as exc:  # the data cannot make this one
+            rep.notes.append(f"{label}: not drawn ({exc})")
+            continue
+        if fig is not None:
+            rep.files += figures.save(fig, out / item.figure, formats)
+        for t in item.tables:
+            write_table(t)
+        rep.items.append(item)
+
+    say("writing index")
+    counts = tables.episode_counts(df)
+    errs = tables.error_table(df)
+    write_table(Table("episode_counts", "Episodes per cell", counts, 3))
+    write_table(Table("errors", "Error episodes", errs, 3))
+    meta = loading.run_metadata(run_dirs)
+    for m in meta:
+        if not m["config"]:
+            rep.notes.append(f"run {m['run']}: no config.yaml")
+    _write_index(rep, formats, meta, counts, errs)
+    return rep
+
+
+# --- sections: each returns (Item, draw function or None), or raises ValueError -------------
+
+
+def _table1(df):
+    sens = tables.sensitivity(df)
+    if sens.empty:
+        raise ValueError("no single-parameter sweep (a param.* column varying at fixed rho)")
+    item = Item(
+        "table1",
+        "Table I: sensitivity to the swept parameters",
+        "Per obstacle spacing rho: dSR = SR(best value) - SR(worst value); dPL = mean path "
+        "length over successes of the worst value minus the best value's. Best: highest SR, "
+        "ties by shorter mean path, then shorter mean time; worst: the mirror. The long table "
+        "adds the values, both SRs, the PL span (max - min of the per-value mean PL) and the "
+        "episode count.",
+        tables=[
+            Table("table1_sensitivity", "Table I", tables.sensitivity_wide(sens), 2),
+            Table("table1_sensitivity_long", "Table I (all columns)", sens, 3),
+        ],
+    )
+    return item, None
+
+
+def _table2(ev):
+    lay = tables.layout_success(ev) if len(ev) else None
+    if lay is None:
+        raise ValueError("needs maze runs on layout 0 and on another layout at a common level")
+    wide, long = lay
+    shown = wide.rename(columns=lambda t: style.tuner_style(t).short).reset_index()
+    item = Item(
+        "table2",
+        "Table II: maze success rate (%), same vs different wall layout",
+        f"Obstacle level {wide.attrs['fraction']:.0%} of the maximum "
+        f"({wide.attrs['placed']:.0f} obstacles placed on average). 'same' is the training "
+        "layout 0, 'different' every other layout.",
+        tables=[
+            Table("table2_layouts", "Table II", shown, 1),
+            Table("table2_layouts_long", "Table II (counts)", tables.display(long), 3),
+        ],
+    )
+    return item, None
+
+
+def _fig4(df, run_dirs, notes):
+    files = loading.find_files(run_dirs, bestvalues.FILENAME)
+    table, source = None, None
+    for path in files:
+        try:
+            table, source = bestvalues.read(path), str(path)
+            break
+        except NavTunerError as exc:
+            notes.append(f"Fig. 4: skipped {exc}")
+    if table is None:
+        if not metrics.swept_parameters(df):
+            raise ValueError("no best_values.json and no parameter sweep in the data")
+        table, source = bestvalues.build(df), "selected from the loaded sweep episodes"
+    elif len(files) > 1:
+        notes.append(f"Fig. 4: several best_values.json found; drew {source}")
+    best = pd.DataFrame(
+        [
+            {"parameter": name, "rho": r, "best": v}
+            for name, e in table["parameters"].items()
+            for r, v in zip(table["rhos"], e["best"], strict=True)
+        ]
+    )
+    item = Item(
+        "fig4",
+        "Fig. 4: best parameter value vs obstacle spacing",
+        f"Source: {source}.",
+        figure="fig4_best_values",
+        tables=[
+            Table("fig4_best_values", "Best values", best, 3),
+            Table("fig4_candidates", "Candidates", bestvalues.candidates_frame(table), 3),
+        ],
+    )
+    return item, lambda: figures.best_values(table)
+
+
+def _require_eval(ev):
+    if ev.empty:
+        raise ValueError("no evaluation episodes (tuner comparisons)")
+
+
+def _fig5(ev):
+    _require_eval(ev)
+    stats = tables.success_table(ev)
+    delta = tables.delta_table(stats)
+    pct = {"SR (%)": "sr", "SR lo (%)": "sr_lo", "SR hi (%)": "sr_hi"}
+    shown = stats.assign(**{k: 100 * stats[v] for k, v in pct.items()}).drop(
+        columns=[*pct.values()]
+    )
+    item = Item(
+        "fig5",
+        "Fig. 5: success rate vs obstacle quantity, and dSR",
+        "Top: SR per obstacle level with 95 % Wilson intervals; x is the level's mean number of "
+        "obstacles placed. Bottom: dSR = max - min SR across the levels of a world.",
+        figure="fig5_success_rate",
+        tables=[
+            Table("fig5_success_rates", "Success rates per cell", tables.display(shown), 1),
+            Table("fig5_delta_sr", "dSR per world and tuner", tables.display(delta), 1),
+            Table(
+                "summary", "Mean over worlds per tuner", tables.display(tables.summary(delta)), 1
+            ),
+        ],
+    )
+    return item, lambda: figures.success_rate(ev)
+
+
+def _fig67(ev, num: int, metric: str, title: str):
+    _require_eval(ev)
+    shown = []
+    if num == 6:  # the common-success numbers of both figures, listed once
+        shown = [
+            Table(
+                "fig6_common", "Common-success means", tables.display(figures.common_table(ev)), 2
+            )
+        ]
+    item = Item(
+        f"fig{num}",
+        f"Fig. {num}: {title} vs obstacle quantity",
+        "Top rows: mean over each method's successful runs. Bottom rows: mean over the runs "
+        "every method of that world completed (same world, layout, level and seed).",
+        figure=f"fig{num}_{metric}",
+        tables=shown,
+    )
+    return item, lambda: figures.path_metric(ev, metric)
+
+
+def _fig8(ev):
+    _require_eval(ev)
+    item = Item(
+        "fig8",
+        "Fig. 8: egoTEB vs 2D vs 7D NavTuner",
+        "Tall pale bars: SR averaged over the obstacle levels of a world; dark bars: dSR. "
+        "M/C/S/O: Maze, Campus, Sector, Office.",
+        figure="fig8_navtuner",
+        tables=[
+            Table("fig8_navtuner", "Fig. 8 numbers", tables.display(figures.navtuner_table(ev)), 1)
+        ],
+    )
+    return item, lambda: figures.navtuner(ev)
+
+
+def _training(run_dirs, notes):
+    paths = loading.find_files(run_dirs, "train_log.csv")
+    if not paths:
+        raise ValueError("no train_log.csv under the run directories")
+    logs: dict[str, pd.DataFrame] = {}
+    for p in paths:
+        try:
+            log = loading.read_train_log(p)
+        except NavTunerError as exc:
+            notes.append(f"DQN training: skipped {exc}")
+            continue
+        if log.empty:
+            notes.append(f"DQN training: skipped empty {p}")
+            continue
+        logs[_log_name(p, run_dirs)] = log
+    if not logs:
+        raise ValueError("no readable training log")
+    last = pd.DataFrame(
+        [
+            {
+                "model": name,
+                "rollouts": int(log["rollout"].max()),
+                "final SR window (%)": 100 * float(log["sr_window"].iloc[-1]),
+                "final epsilon": float(log["epsilon"].iloc[-1]),
+                "mean return, last 10 %": float(
+                    log["return"].iloc[-max(1, len(log) // 10) :].mean()
+                ),
+            }
+            for name, log in logs.items()
+        ]
+    )
+    item = Item(
+        "training",
+        "DQN training curves",
+        "Return per rollout, success rate over the logged window, epsilon and TD loss (empty "
+        "before learning starts).",
+        figure="dqn_training",
+        tables=[Table("dqn_training", "Training summary", last, 2)],
+    )
+    return item, lambda: figures.training(logs)
+
+
+def _log_name(path: Path, run_dirs) -> str:
+    for root in run_dirs:
+        root = root if root.is_dir() else root.parent
+        try:
+            rel = path.parent.relative_to(root)
+        except ValueError:
+            continue
+        return f"{root.resolve().name}/{rel.as_posix()}" if str(rel) != "." else root.resolve().name
+    return path.parent.name
+
+
+# --- index writing ----------------------------------------------------------------------------
+
+
+def _figure_file(stem: str, formats) -> str:
+    for fmt in ("png", "svg", "pdf"):
+        if fmt in formats:
+            return f"{stem}.{fmt}"
+    return f"{stem}.{formats[0]}"
+
+
+def _write_index(rep: Report, formats, meta, counts, errs) -> None:
+    now = _dt.datetime.now().isoformat(timespec="seconds")
+    md = [
+        "# NavTuner report",
+        "",
+        f"Generated {now} from {len(meta)} ledger(s): {rep.episodes} episodes, "
+        f"{rep.errors} error episodes.",
+        "",
+    ]
+    body = [
+        "<h1>NavTuner report</h1>",
+        f"<p>Generated {html.escape(now)} from {len(meta)} ledger(s): {rep.episodes} episodes, "
+        f"{rep.errors} error episodes.</p>",
+    ]
+    if rep.notes:
+        md += ["## Not drawn / notes", ""] + [f"- {n}" for n in rep.notes] + [""]
+        body += ["<h2>Not drawn / notes</h2><ul>"]
+        body += [f"<li>{html.escape(n)}</li>" for n in rep.notes] + ["</ul>"]
+    for item in rep.items:
+        md += [f"## {item.title}", ""]
+        body += [f'<h2 id="{item.id}">{html.escape(item.title)}</h2>']
+        if item.figure:
+            f = _figure_file(item.figure, formats)
+            others = [f"{item.figure}.{x}" for x in formats if f"{item.figure}.{x}" != f]
+            if f.endswith(".pdf"):
+                md += [f"[{item.title}]({f})", ""]
+                body += [f'<p><a href="{f}">{html.escape(f)}</a></p>']
+            else:
+                md += [f"![{item.title}]({f})", ""]
+                body += [f'<figure><img src="{f}" alt="{html.escape(item.title)}"></figure>']
+            if others:
+                md += ["Also: " + ", ".join(f"[{o}]({o})" for o in others), ""]
+                body += ["<p>Also: " + ", ".join(f'<a href="{o}">{o}</a>' for o in others) + "</p>"]
+        if item.caption:
+            md += [item.caption, ""]
+            body += [f'<p class="caption">{html.escape(item.caption)}</p>']
+        for t in item.tables:
+            md += [
+                f"**{t.title}** ([csv]({t.name}.csv))",
+                "",
+                tables.to_markdown(t.frame, t.digits),
+            ]
+            body += [
+                f"<details open><summary>{html.escape(t.title)} "
+                f'(<a href="{t.name}.csv">csv</a>)</summary>',
+                tables.to_html(t.frame, t.digits),
+                "</details>",
+            ]
+    md += ["## Runs", ""]
+    body += ["<h2>Runs</h2>"]
+    for m in meta:
+        info = m.get("meta") or {}
+        line = (
+            f"- **{m['run']}** ({m['path']}): code {info.get('code_version', 'unknown')}, "
+            f"created {info.get('created', 'unknown')}"
+        )
+        if info.get("command"):
+            line += f", command `{info['command']}`"
+        md.append(line)
+        body.append(
+            f"<h3>{html.escape(m['run'])}</h3><p>{html.escape(m['path'])}: code "
+            f"{html.escape(str(info.get('code_version', 'unknown')))}, created "
+            f"{html.escape(str(info.get('created', 'unknown')))}"
+            + (
+                f", command <code>{html.escape(str(info['command']))}</code>"
+                if info.get("command")
+                else ""
+            )
+            + "</p>"
+        )
+        extra = {k: v for k, v in info.items() if k not in {"code_version", "created", "command"}}
+        if extra:
+            md.append(f"  - meta: `{json.dumps(extra, default=str)}`")
+            body.append(f"<pre>{html.escape(json.dumps(extra, indent=1, default=str))}</pre>")
+        if m["config"]:
+            md += ["", "  <details><summary>config.yaml</summary>", "", "```yaml",
+                   m["config"].rstrip(), "```", "", "  </details>", ""]  # fmt: skip
+            body.append(
+                "<details><summary>config.yaml</summary><pre>"
+                + html.escape(m["config"])
+                + "</pre></details>"
+            )
+    md += ["", "## Episodes per cell ([csv](episode_counts.csv))", "",
+           tables.to_markdown(counts, 3)]  # fmt: skip
+    body += [
+        '<h2>Episodes per cell (<a href="episode_counts.csv">csv</a>)</h2>',
+        tables.to_html(counts, 3),
+    ]
+    shown = errs.head(100)
+    md += [f"## Error episodes: {len(errs)} ([csv](errors.csv))", ""]
+    body += [f'<h2>Error episodes: {len(errs)} (<a href="errors.csv">csv</a>)</h2>']
+    if len(errs):
+        md.append(tables.to_markdown(shown, 3))
+        body.append(tables.to_html(shown, 3))
+        if len(errs) > len(shown):
+            md.append(f"(first {len(shown)} shown)")
+            body.append(f"<p>(first {len(shown)} shown)</p>")
+    (rep.out / "index.md").write_text("\n".join(md) + "\n")
+    page = (
+        "<!DOCTYPE html>\n<html><head><meta charset='utf-8'><title>NavTuner report</title>"
+        f"<style>{_CSS}</style></head><body>\n" + "\n".join(body) + "\n</body></html>\n"
+    )
+    (rep.out / "index.html").write_text(page)
+    rep.files += [rep.out / "index.md", rep.out / "index.html"]
+
+
+_CSS = (
+    "body{font-family:sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;color:#222}"
+    "table{border-collapse:collapse;font-size:13px;margin:.5em 0}"
+    "td,th{border:1px solid #ccc;padding:2px 6px;text-align:right}"
+    "th{background:#f3f3f3}img{max-width:100%}.caption{color:#555}"
+    "pre{background:#f7f7f7;padding:.5em;overflow-x:auto;font-size:12px}"
+)

@@ -1,0 +1,150 @@
+"""Names, colours, markers and figure geometry shared by every table and figure.
+
+Each tuner has one display name, colour, marker and line style, used in all
+figures, so a method reads the same everywhere (the paper's "legend same as in
+Figure 5"). Names not listed get a colour from a hash of the name: stable across
+runs and processes, unlike Python's salted `hash`.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from dataclasses import dataclass
+
+from navtuner_cli import params as P
+
+
+@dataclass(frozen=True)
+class TunerStyle:
+    label: str  # display name in legends and tables
+    color: str
+    marker: str = "o"
+    linestyle: str = "-"
+    short: str = ""  # column header in compact tables (Table II)
+
+
+TUNERS: dict[str, TunerStyle] = {
+    "fixed": TunerStyle("DV (egoTEB)", "#222222", "s", "-", "DV"),
+    "oracle": TunerStyle("BV oracle", "#8c8c8c", "D", "--", "BV"),
+    "classifier_linear": TunerStyle("Classifier L", "#9ecae1", "v", "-", "Cls L"),
+    "classifier_mlp": TunerStyle("Classifier NN", "#4292c6", "v", "-", "Cls NN"),
+    "classifier_cnn": TunerStyle("Classifier CNN", "#08519c", "v", "-", "Cls CNN"),
+    "regressor_linear": TunerStyle("Regressor L", "#a1d99b", "^", "-", "Reg L"),
+    "regressor_mlp": TunerStyle("Regressor NN", "#41ab5d", "^", "-", "Reg NN"),
+    "regressor_cnn": TunerStyle("Regressor CNN", "#006d2c", "^", "-", "Reg CNN"),
+    "dqn_2d_scratch": TunerStyle("2D-DQN scratch", "#d62728", "o", "-", "DQN Sc"),
+    "dqn_2d_warm": TunerStyle("2D-DQN warm start", "#ff7f0e", "o", "-", "DQN WS"),
+    "dqn_7d": TunerStyle("7D-DQN", "#7b3294", "*", "-", "7D-DQN"),
+}
+
+# Group labels of the NavTuner comparison (paper Fig. 8).
+SYSTEM_LABELS = {
+    "fixed": "egoTEB",
+    "dqn_2d_scratch": "2D NavTuner",
+    "dqn_2d_warm": "2D NavTuner (warm)",
+    "dqn_7d": "7D NavTuner",
+}
+
+# Colours for names outside TUNERS: qualitative, none equal to a listed colour.
+_HASH_PALETTE = (
+    "#e377c2", "#17becf", "#bcbd22", "#8c564b", "#1f77b4", "#2ca02c",
+    "#f781bf", "#a65628", "#66c2a5", "#e6ab02", "#7570b3", "#e7298a",
+)  # fmt: skip
+_HASH_MARKERS = ("o", "s", "^", "v", "D", "P", "X", "<", ">")
+
+WORLDS = {"maze": "Maze", "campus": "Campus", "sector": "Sector", "office": "Office"}
+
+# Geometry: a panel column is one paper column wide and figures wrap at two
+# panel columns (the double-column text width), so at print size no font is
+# scaled below FONT_MIN.
+PANEL_WIDTH = 3.5  # [in]
+PANEL_HEIGHT = 2.3  # [in]
+MAX_PANEL_COLUMNS = 2
+FONT = 8.0  # [pt]
+FONT_MIN = 7.0  # [pt]
+DPI = 200
+
+
+def _digest(name: str) -> int:
+    return int(hashlib.sha256(name.encode()).hexdigest()[:8], 16)
+
+
+def tuner_style(name: str) -> TunerStyle:
+    name = str(name)
+    if name in TUNERS:
+        return TUNERS[name]
+    h = _digest(name)
+    return TunerStyle(
+        name,
+        _HASH_PALETTE[h % len(_HASH_PALETTE)],
+        _HASH_MARKERS[(h // len(_HASH_PALETTE)) % len(_HASH_MARKERS)],
+        "-",
+        name,
+    )
+
+
+def tuner_label(name: str) -> str:
+    return tuner_style(name).label
+
+
+def tuner_color(name: str) -> str:
+    return tuner_style(name).color
+
+
+def tuner_order(names) -> list[str]:
+    """Known tuners in the paper's order (baselines, supervised, RL), then the rest sorted."""
+    known = list(TUNERS)
+    names = {str(n) for n in names}
+    return [n for n in known if n in names] + sorted(names - set(known))
+
+
+def world_label(name: str) -> str:
+    return WORLDS.get(str(name), str(name).replace("_", " ").title())
+
+
+def world_order(names) -> list[str]:
+    names = {str(n) for n in names}
+    return [n for n in WORLDS if n in names] + sorted(names - set(WORLDS))
+
+
+def param_label(name: str) -> str:
+    """Axis label of a parameter, with its unit: 'd_LA (m)'."""
+    symbol = P.SYMBOLS.get(name, name)
+    unit = P.UNITS.get(name, "")
+    return f"{symbol} ({unit})" if unit else symbol
+
+
+def rc() -> dict:
+    """matplotlib rcParams for paper figures (use with matplotlib.rc_context)."""
+    return {
+        "font.size": FONT,
+        "axes.titlesize": FONT,
+        "axes.labelsize": FONT,
+        "xtick.labelsize": FONT_MIN,
+        "ytick.labelsize": FONT_MIN,
+        "legend.fontsize": FONT_MIN,
+        "figure.titlesize": FONT,
+        "axes.linewidth": 0.6,
+        "axes.grid": True,
+        "grid.linewidth": 0.4,
+        "grid.alpha": 0.4,
+        "axes.spines.top": False,
+        "axes.spines.right": False,
+        "lines.linewidth": 1.1,
+        "lines.markersize": 3.5,
+        "xtick.major.width": 0.6,
+        "ytick.major.width": 0.6,
+        "xtick.major.size": 2.5,
+        "ytick.major.size": 2.5,
+        "legend.frameon": False,
+        "savefig.dpi": DPI,
+        "savefig.bbox": "tight",
+        "savefig.pad_inches": 0.03,
+        "pdf.fonttype": 42,  # embed TrueType so text stays editable in the paper's PDF
+    }
+
+
+def grid_shape(n_panels: int, max_columns: int = MAX_PANEL_COLUMNS) -> tuple[int, int]:
+    cols = max(1, min(n_panels, max_columns))
+    rows = max(1, -(-n_panels // cols))
+    return rows, cols

@@ -1,0 +1,7 @@
+# Classifier with a cnn trunk.
+defaults:
+  - classifier
+  - _self_
+
+name: classifier_cnn
+arch: cnn

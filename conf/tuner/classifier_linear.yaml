@@ -1,0 +1,7 @@
+# Classifier with a linear trunk.
+defaults:
+  - classifier
+  - _self_
+
+name: classifier_linear
+arch: linear

@@ -1,0 +1,7 @@
+# Classifier with a mlp trunk.
+defaults:
+  - classifier
+  - _self_
+
+name: classifier_mlp
+arch: mlp

@@ -1,0 +1,44 @@
+"""`navtuner bench`: the stack's performance figures, measured in one run."""
+
+from __future__ import annotations
+
+import json
+from typing import Annotated
+
+import typer
+
+
+def register(app: typer.Typer) -> None:
+    app.command("bench")(bench)
+
+
+def bench(
+    episodes: Annotated[int, typer.Option(help="DV maze episodes (200 obstacles) to time.")] = 10,
+    office: Annotated[int, typer.Option(help="Office episodes for global replan timing.")] = 2,
+    as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
+) -> None:
+    """Measure real-time factors, per-component cost and global replan time."""
+    from rich.console import Console
+    from rich.progress import Progress
+
+    from navtuner_cli.experiment.bench import run_bench
+
+    console = Console(stderr=True)
+    with Progress(console=console, transient=True, disable=as_json) as bar:
+        task = bar.add_task("benchmark episodes", total=episodes + office)
+        out = run_bench(episodes, office, progress=lambda done, total: bar.update(task, completed=done))
+    if as_json:
+        typer.echo(json.dumps(out))
+        return
+    typer.echo(f"full-stack real-time factor : {out['rtf_full']:8.1f} x  ({out['episodes']} DV maze episodes, {out['outcomes']})")
+    typer.echo(f"simulator floor             : {out['rtf_floor']:8.1f} x")
+    typer.echo(f"full / floor                : {out['floor_ratio']:8.2f}")
+    typer.echo("episode wall time by component:")
+    for k, v in out["breakdown"].items():
+        typer.echo(f"  {k:<16} {100 * v:5.1f} %")
+    typer.echo(
+        f"global replan, maze        : median {out['replan_ms_median_maze']:.2f} ms, p95 {out['replan_ms_p95_maze']:.2f} ms"
+    )
+    typer.echo(
+        f"global replan, office      : median {out['replan_ms_median_office']:.2f} ms, p95 {out['replan_ms_p95_office']:.2f} ms"
+    )

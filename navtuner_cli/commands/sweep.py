@@ -1,0 +1,76 @@
+"""`navtuner sweep`: run a grid of episodes into runs/<sweep.name>/, resumably."""
+
+from __future__ import annotations
+
+import shlex
+from typing import Annotated
+
+import typer
+
+
+def register(app: typer.Typer) -> None:
+    app.command(
+        "sweep",
+        context_settings={"allow_extra_args": False, "ignore_unknown_options": True},
+    )(sweep)
+
+
+def sweep(
+    overrides: Annotated[
+        list[str] | None,
+        typer.Argument(
+            help="Hydra overrides, e.g. sweep.name=demo "
+            "'sweep.axes={world: [maze], obstacles.fraction: [0, 0.5]}' sweep.seeds=20 "
+            "executor.n_jobs=2, or +experiment=smoke."
+        ),
+    ] = None,
+    multirun: Annotated[
+        bool,
+        typer.Option(
+            "--multirun",
+            "-m",
+            help="Hydra multirun: one sweep per combination of comma-separated overrides "
+            "(tuner=fixed,oracle), launched by hydra/launcher=basic|joblib|submitit_local|slurm.",
+        ),
+    ] = False,
+    retry_errors: Annotated[
+        bool, typer.Option("--retry-errors", help="Run again the episodes recorded as errors.")
+    ] = False,
+    force: Annotated[
+        bool,
+        typer.Option(
+            "--force",
+            help="Replace an existing sweep of this name that has a different config "
+            "(after the new one is validated).",
+        ),
+    ] = False,
+    quiet: Annotated[
+        bool, typer.Option("--quiet", "-q", help="No progress bar; only the summary line.")
+    ] = False,
+) -> None:
+    """Run the episodes of a sweep grid in parallel; finished episodes are skipped on rerun."""
+    from navtuner_cli.experiment.sweep import run_multirun, run_sweep
+
+    overrides = list(overrides or [])
+    flags = [f for f, on in (("-m", multirun), ("--retry-errors", retry_errors),
+                             ("--force", force), ("--quiet", quiet)) if on]
+    command = shlex.join(["navtuner", "sweep", *flags, *overrides])
+    if multirun:
+        reports = run_multirun(
+            overrides, force=force, retry_errors=retry_errors, quiet=quiet, command=command
+        )
+        for report in reports:
+            typer.echo(report.summary())
+        errors = sum(r.errors for r in reports)
+    else:
+        report = run_sweep(
+            overrides, force=force, retry_errors=retry_errors, quiet=quiet, command=command
+        )
+        typer.echo(report.summary())
+        errors = report.errors
+    if errors:
+        typer.echo(
+            f"{errors} episodes raised; their tracebacks are in the ledger and sweep.log"
+            " (rerun with --retry-errors)",
+            err=True,
+        )

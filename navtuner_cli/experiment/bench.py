@@ -1,0 +1,104 @@
+"""Performance figures of the whole stack, measured in one process on one core.
+
+- rtf_full: sim seconds per wall second of full DV episodes (maze, 200 obstacles);
+- rtf_floor: the simulator alone on the same worlds: scripted commands, scans at
+  the local rate and contact checks every physics step, no planning;
+- floor_ratio = rtf_full / rtf_floor;
+- a breakdown of episode wall time per component;
+- global replan time (median, p95) in the maze and the office.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+
+import numpy as np
+
+from navtuner_cli.config import load_spec
+
+
+def _single_thread() -> None:
+    for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS"):
+        os.environ.setdefault(var, "1")
+
+
+def floor_rtf(spec, sim_seconds: float) -> float:
+    """Real-time factor of the bare simulator loop on the spec's world."""
+    from navtuner_cli.sim.simulator import Simulator
+    from navtuner_cli.worlds.build import world_from_spec
+
+    world = world_from_spec(spec)
+    sim = Simulator(world, spec.robot, spec.sensor)
+    rng = np.random.default_rng(spec.seed)
+    sub_steps = max(1, int(round(1.0 / (spec.planner.local_rate * spec.robot.dt))))
+    try:
+        sim.reset()
+        t0 = time.perf_counter()
+        simulated = 0.0
+        while simulated + sim.time < sim_seconds:
+            sim.scan()
+            v = float(rng.uniform(0.0, spec.robot.max_v))
+            w = float(rng.uniform(-spec.robot.max_w, spec.robot.max_w))
+            if sim.step(v, w, sub_steps):  # collided: start over, keep the sim time
+                simulated += sim.time
+                sim.reset()
+        simulated += sim.time
+        wall = time.perf_counter() - t0
+    finally:
+        sim.close()
+    return simulated / wall
+
+
+def run_bench(episodes: int = 10, office_episodes: int = 2, progress=None) -> dict:
+    from navtuner_cli.experiment.episode import run_episode
+
+    _single_thread()
+    base = ["world=maze", "obstacles.fraction=1.0", "obstacles.rho=1.0"]
+    # Warm up JIT-compiled kernels so compile time is not billed to the first episode.
+    run_episode(load_spec([*base, "seed=9999", "episode.timeout=2"]))
+
+    sim_time = wall = 0.0
+    timing: dict[str, float] = {}
+    replans_maze: list[float] = []
+    outcomes: dict[str, int] = {}
+    for seed in range(episodes):
+        r = run_episode(load_spec([*base, f"seed={seed}"]))
+        sim_time += r.time
+        wall += r.wall_time
+        outcomes[r.outcome] = outcomes.get(r.outcome, 0) + 1
+        replans_maze += r.extra["replan_ms"]
+        for k, v in r.extra["timing"].items():
+            timing[k] = timing.get(k, 0.0) + v
+        if progress:
+            progress(seed + 1, episodes + office_episodes)
+
+    floor = floor_rtf(load_spec([*base, "seed=0"]), sim_seconds=max(60.0, sim_time / 4))
+
+    replans_office: list[float] = []
+    for seed in range(office_episodes):
+        r = run_episode(
+            load_spec(["world=office", "obstacles.fraction=0.5", f"seed={seed}", "episode.timeout=60"])
+        )
+        replans_office += r.extra["replan_ms"]
+        if progress:
+            progress(episodes + seed + 1, episodes + office_episodes)
+
+    rtf_full = sim_time / wall
+    total = timing.pop("wall", wall)
+    breakdown = {k: v / total for k, v in sorted(timing.items())}
+    breakdown["other"] = max(0.0, 1.0 - sum(breakdown.values()))
+    return {
+        "episodes": episodes,
+        "outcomes": outcomes,
+        "sim_seconds": sim_time,
+        "wall_seconds": wall,
+        "rtf_full": rtf_full,
+        "rtf_floor": floor,
+        "floor_ratio": rtf_full / floor,
+        "breakdown": breakdown,
+        "replan_ms_median_maze": float(np.median(replans_maze)),
+        "replan_ms_p95_maze": float(np.percentile(replans_maze, 95)),
+        "replan_ms_median_office": float(np.median(replans_office)),
+        "replan_ms_p95_office": float(np.percentile(replans_office, 95)),
+    }

@@ -1,0 +1,398 @@
+"""Branching Double-DQN: replay buffer, epsilon schedule, agent.
+
+The agent learns one Q function per tuned parameter (branch) on a shared
+trunk (`models.BranchingQNet`). An action is one bin index per branch.
+
+TD target, per branch b (Double DQN: the online net picks, the target net
+evaluates):
+
+    y_b = r + gamma * (1 - done) * Q_target_b(s', argmax_a Q_online_b(s', a))
+
+loss = mean over branches of Huber(Q_b(s, a_b), y_b).
+
+Each branch keeps its own target ("independent" targets in Tavakoli et al.,
+"Action Branching Architectures for Deep Reinforcement Learning", 2018) rather
+than one target averaged over branches: the branches here are different planner
+parameters whose next-state values need not agree, and averaging would let a
+badly estimated branch pull every other branch's target.
+
+Rewards are multiplied by `reward_scale` inside the target only (the buffer
+keeps raw rewards for logging); with terminal rewards of +-1000 this keeps Q
+values near unit scale, where the Huber loss and gradient clipping behave.
+
+For parallel rollouts, `policy_state()` is a plain dict of numpy arrays that an
+actor process turns into a CPU network with `policy_from_state`; actors send
+transitions back and the learner stores them with `ReplayBuffer.extend`.
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+import math
+
+import numpy as np
+import torch
+from torch import nn
+
+from navtuner_cli import params as P
+from navtuner_cli.errors import NavTunerError
+from navtuner_cli.learn import checkpoint
+from navtuner_cli.learn.models import BranchingQNet, build_inputs, build_net, net_config, seeded
+from navtuner_cli.spec import DQNSpec
+
+
+class ReplayBuffer:
+    """Fixed-capacity ring buffer of transitions (numpy), sampled with its own
+    seeded generator."""
+
+    def __init__(self, capacity: int, n_in: int, n_branches: int, seed: int = 0):
+        if capacity <= 0:
+            raise NavTunerError(f"replay buffer size must be positive, got {capacity}")
+        self.capacity, self.n_in, self.n_branches = int(capacity), int(n_in), int(n_branches)
+        self.obs = np.zeros((self.capacity, self.n_in), dtype=np.float32)
+        self.next_obs = np.zeros((self.capacity, self.n_in), dtype=np.float32)
+        self.actions = np.zeros((self.capacity, self.n_branches), dtype=np.int64)
+        self.rewards = np.zeros(self.capacity, dtype=np.float32)
+        self.dones = np.zeros(self.capacity, dtype=np.float32)
+        self.pos = 0  # next slot to write
+        self.size = 0
+        self.rng = np.random.default_rng(seed)
+
+    def __len__(self) -> int:
+        return self.size
+
+    def add(self, obs, action, reward: float, next_obs, done: bool) -> None:
+        i = self.pos
+        self.obs[i] = obs
+        self.next_obs[i] = next_obs
+        self.actions[i] = action
+        self.rewards[i] = reward
+        self.dones[i] = float(done)
+        self.pos = (i + 1) % self.capacity
+        self.size = min(self.size + 1, self.capacity)
+
+    def extend(self, batch: dict) -> None:
+        """Add transitions given as arrays (keys obs, actions, rewards, next_obs, dones)."""
+        n = len(batch["rewards"])
+        for j in range(n):
+            self.add(
+                batch["obs"][j],
+                batch["actions"][j],
+                batch["rewards"][j],
+                batch["next_obs"][j],
+                batch["dones"][j],
+            )
+
+    def sample(self, batch_size: int) -> dict:
+        if self.size == 0:
+            raise ValueError("cannot sample from an empty replay buffer")
+        idx = self.rng.integers(0, self.size, size=int(batch_size))
+        return {
+            "obs": self.obs[idx],
+            "actions": self.actions[idx],
+            "rewards": self.rewards[idx],
+            "next_obs": self.next_obs[idx],
+            "dones": self.dones[idx],
+        }
+
+    def state_dict(self) -> dict:
+        n = self.size
+        return {
+            "obs": self.obs[:n].copy(),
+            "next_obs": self.next_obs[:n].copy(),
+            "actions": self.actions[:n].copy(),
+            "rewards": self.rewards[:n].copy(),
+            "dones": self.dones[:n].copy(),
+            "pos": int(self.pos),
+            "capacity": int(self.capacity),
+            # 128-bit generator state as JSON text: plain data for weights_only loading.
+            "rng": json.dumps(self.rng.bit_generator.state),
+        }
+
+    def load_state_dict(self, state: dict) -> None:
+        if int(state["capacity"]) != self.capacity:
+            raise NavTunerError(
+                f"checkpoint replay buffer holds {int(state['capacity'])} transitions, "
+                f"the config asks for {self.capacity}"
+            )
+        n = len(np.asarray(state["rewards"]))
+        for name in ("obs", "next_obs", "actions", "rewards", "dones"):
+            getattr(self, name)[:n] = np.asarray(state[name])
+        self.size, self.pos = n, int(state["pos"])
+        self.rng.bit_generator.state = json.loads(state["rng"])
+
+
+class EpsilonSchedule:
+    """Exploration rate as a function of the environment step (tuner decision).
+
+    linear: start -> end in `steps` steps, then constant; exponential: geometric
+    interpolation start * (end / start) ** (step / steps), reaching `end` at
+    `steps`. It decays with every environment step, greedy or not.
+    """
+
+    def __init__(self, start: float, end: float, steps: int, kind: str = "linear"):
+        if not (0.0 <= end <= start <= 1.0):
+            raise NavTunerError(f"epsilon must decay within [0, 1]: start={start}, end={end}")
+        if kind not in ("linear", "exponential"):
+            raise NavTunerError(f"unknown epsilon schedule {kind!r}; use linear or exponential")
+        if kind == "exponential" and end <= 0.0:
+            raise NavTunerError("an exponential epsilon schedule needs eps_end > 0")
+        self.start, self.end, self.steps, self.kind = float(start), float(end), int(steps), kind
+
+    def value(self, step: int) -> float:
+        frac = 1.0 if self.steps <= 0 else min(max(step, 0) / self.steps, 1.0)
+        if self.kind == "linear":
+            return self.start + (self.end - self.start) * frac
+        if self.start == 0.0:
+            return 0.0
+        return self.start * math.exp(frac * math.log(self.end / self.start))
+
+
+def policy_from_state(policy: dict) -> BranchingQNet:
+    """A CPU, eval-mode Q network from `DQNAgent.policy_state()` data."""
+    net = build_net(BranchingQNet, json.loads(policy["config"]))
+    net.load_state_dict({k: torch.as_tensor(np.asarray(v)) for k, v in policy["weights"].items()})
+    net.eval()
+    return net
+
+
+def greedy_actions(net: nn.Module, x: np.ndarray) -> np.ndarray:
+    """Greedy bin index per branch for one input vector."""
+    with torch.no_grad():
+        qs = net(torch.from_numpy(np.asarray(x, dtype=np.float32)).unsqueeze(0))
+    return np.array([int(q[0].argmax()) for q in qs], dtype=np.int64)
+
+
+class DQNAgent:
+    """Learner side of branching Double-DQN for the parameters `names`."""
+
+    def __init__(
+        self,
+        arch: str,
+        n_obs: int,
+        names,
+        cfg: DQNSpec,
+        hidden=(256, 128),
+        circular: bool = True,
+        seed: int = 0,
+    ):
+        self.names = tuple(names)
+        for n in self.names:
+            P.BINS[n]  # noqa: B018 - unknown names fail here, before building nets
+        self.cfg = cfg
+        branches = [len(P.BINS[n]) for n in self.names]
+        self.net_cfg = net_config(arch, n_obs, len(self.names), branches, hidden, circular)
+        with seeded(seed):
+            self.online = build_net(BranchingQNet, self.net_cfg)
+        self.target = copy.deepcopy(self.online)
+        for p in self.target.parameters():
+            p.requires_grad_(False)
+        self.optimizer = torch.optim.Adam(self.online.parameters(), lr=float(cfg.lr))
+        self.buffer = ReplayBuffer(cfg.buffer_size, n_obs + len(self.names), len(branches), seed)
+        self.schedule = EpsilonSchedule(
+            cfg.eps_start, cfg.eps_end, cfg.eps_decay_steps, cfg.eps_schedule
+        )
+        self.env_steps = 0  # transitions observed
+        self.updates = 0  # gradient steps taken
+        self.rollouts = 0  # episodes finished (set by the training loop)
+
+    # ------------------------------------------------------------ acting
+
+    @property
+    def n_in(self) -> int:
+        return self.net_cfg["n_obs"] + self.net_cfg["n_par"]
+
+    def features(self, obs, params_idx) -> np.ndarray:
+        return build_inputs(obs, params_idx, self.names)
+
+    def epsilon(self) -> float:
+        """Current exploration rate (from the number of environment steps so far)."""
+        return self.schedule.value(self.env_steps)
+
+    def act(self, obs, params_idx, epsilon: float, rng: np.random.Generator) -> np.ndarray:
+        """Per-branch epsilon-greedy bin indices: each branch explores on its own."""
+        greedy = greedy_actions(self.online, self.features(obs, params_idx))
+        sizes = self.net_cfg["heads"]
+        explore = rng.random(len(sizes)) < epsilon
+        uniform = np.array([rng.integers(k) for k in sizes], dtype=np.int64)
+        return np.where(explore, uniform, greedy)
+
+    # ------------------------------------------------------------ learning
+
+    def observe(self, x, action, reward: float, next_x, done: bool) -> dict | None:
+        """Store one transition (inputs built with `features`) and train when due.
+
+        Returns the update metrics when a gradient step was taken, else None.
+        """
+        self.buffer.add(x, action, reward, next_x, done)
+        self.env_steps += 1
+        cfg = self.cfg
+        if len(self.buffer) < max(cfg.learning_starts, 1) or self.env_steps % cfg.train_every:
+            return None
+        return self.update(self.buffer.sample(cfg.batch_size))
+
+    def _tensors(self, batch: dict):
+        return (
+            torch.as_tensor(batch["obs"], dtype=torch.float32),
+            torch.as_tensor(batch["actions"], dtype=torch.int64),
+            torch.as_tensor(batch["rewards"], dtype=torch.float32),
+            torch.as_tensor(batch["next_obs"], dtype=torch.float32),
+            torch.as_tensor(batch["dones"], dtype=torch.float32),
+        )
+
+    def td_targets(self, batch: dict) -> torch.Tensor:
+        """Double-DQN targets, (B, branches), without gradient."""
+        _, _, r, s2, done = self._tensors(batch)
+        r = r * float(self.cfg.reward_scale)
+        with torch.no_grad():
+            q_online = self.online(s2)
+            q_target = self.target(s2)
+            ys = []
+            for qo, qt in zip(q_online, q_target, strict=True):
+                a_star = qo.argmax(dim=1, keepdim=True)
+                ys.append(r + self.cfg.gamma * (1.0 - done) * qt.gather(1, a_star).squeeze(1))
+        return torch.stack(ys, dim=1)
+
+    def loss(self, batch: dict) -> tuple[torch.Tensor, torch.Tensor]:
+        """(loss, Q(s, a) per branch (B, branches)) on `batch`."""
+        s, a, *_ = self._tensors(batch)
+        y = self.td_targets(batch)
+        qs = self.online(s)
+        q_sa = torch.stack([q.gather(1, a[:, [b]]).squeeze(1) for b, q in enumerate(qs)], dim=1)
+        huber = nn.functional.huber_loss(q_sa, y, reduction="none", delta=self.cfg.huber_delta)
+        return huber.mean(dim=0).mean(), q_sa
+
+    def update(self, batch: dict) -> dict:
+        """One gradient step on `batch`; syncs the target net every `target_sync` steps."""
+        self.online.train()
+        loss, q_sa = self.loss(batch)
+        self.optimizer.zero_grad(set_to_none=True)
+        loss.backward()
+        grad_norm = nn.utils.clip_grad_norm_(self.online.parameters(), self.cfg.grad_clip)
+        self.optimizer.step()
+        self.updates += 1
+        if self.updates % max(int(self.cfg.target_sync), 1) == 0:
+            self.sync_target()
+        return {
+            "losses/td_loss": float(loss.detach()),
+            "losses/q_values": float(q_sa.detach().mean()),
+            "losses/grad_norm": float(grad_norm),
+            "charts/epsilon": self.epsilon(),
+            "charts/updates": self.updates,
+        }
+
+    def imitation_update(self, x, expert_idx, margin: float = 0.8) -> dict:
+        """Warm start: one step of the large-margin loss of Hester et al. (DQfD),
+        max_a [Q_b(s, a) + margin * (a != a*_b)] - Q_b(s, a*_b), per branch.
+
+        It makes the expert bins (the best values) greedy while leaving Q on the
+        scale of returns, so TD learning can take over afterwards.
+        """
+        self.online.train()
+        s = torch.as_tensor(np.asarray(x), dtype=torch.float32)
+        a = torch.as_tensor(np.asarray(expert_idx), dtype=torch.int64)
+        qs = self.online(s)
+        losses = []
+        for b, q in enumerate(qs):
+            bonus = torch.full_like(q, float(margin))
+            bonus.scatter_(1, a[:, [b]], 0.0)
+            q_expert = q.gather(1, a[:, [b]]).squeeze(1)
+            losses.append(((q + bonus).max(dim=1).values - q_expert).mean())
+        loss = torch.stack(losses).mean()
+        self.optimizer.zero_grad(set_to_none=True)
+        loss.backward()
+        nn.utils.clip_grad_norm_(self.online.parameters(), self.cfg.grad_clip)
+        self.optimizer.step()
+        self.updates += 1
+        if self.updates % max(int(self.cfg.target_sync), 1) == 0:
+            self.sync_target()
+        return {"losses/imitation": float(loss.detach()), "charts/updates": self.updates}
+
+    def sync_target(self) -> None:
+        self.target.load_state_dict(self.online.state_dict())
+
+    # ------------------------------------------------------------ state
+
+    def policy_state(self) -> dict:
+        """Greedy-policy snapshot as plain data (numpy arrays + JSON config text)."""
+        return {
+            "config": json.dumps(self.net_cfg),
+            "weights": {
+                k: v.detach().cpu().numpy().copy() for k, v in self.online.state_dict().items()
+            },
+        }
+
+    def state_dict(self, include_buffer: bool = True) -> dict:
+        state = {
+            "online": self.online.state_dict(),
+            "target": self.target.state_dict(),
+            "optimizer": self.optimizer.state_dict(),
+            "counters": {
+                "env_steps": self.env_steps,
+                "updates": self.updates,
+                "rollouts": self.rollouts,
+            },
+        }
+        if include_buffer:
+            state["buffer"] = self.buffer.state_dict()
+        return state
+
+    def load_state_dict(self, state: dict) -> None:
+        self.online.load_state_dict(state["online"])
+        self.target.load_state_dict(state["target"])
+        self.optimizer.load_state_dict(state["optimizer"])
+        c = state["counters"]
+        self.env_steps, self.updates, self.rollouts = (
+            int(c["env_steps"]),
+            int(c["updates"]),
+            int(c["rollouts"]),
+        )
+        if "buffer" in state:
+            self.buffer.load_state_dict(state["buffer"])
+
+    def metadata(self, space: str, observation: str, **extra) -> dict:
+        return checkpoint.standard_meta(
+            kind="dqn",
+            space=space,
+            arch=self.net_cfg["arch"],
+            observation=observation,
+            n_obs=self.net_cfg["n_obs"],
+            names=list(self.names),
+            net=self.net_cfg,
+            rollouts=self.rollouts,
+            env_steps=self.env_steps,
+            updates=self.updates,
+            epsilon=self.epsilon(),
+            **extra,
+        )
+
+    def save(self, path, space: str, observation: str, include_buffer=True, **meta):
+        """Checkpoint with everything needed to resume (or, without the buffer,
+        to evaluate); `meta` adds e.g. config_hash."""
+        return checkpoint.save(
+            path, self.state_dict(include_buffer), self.metadata(space, observation, **meta)
+        )
+
+    @classmethod
+    def load(cls, path, cfg: DQNSpec, seed: int = 0, expect: dict | None = None) -> DQNAgent:
+        """Resume an agent from a checkpoint written by `save`."""
+        state, meta = checkpoint.load(path, {"kind": "dqn", **(expect or {})})
+        net = meta["net"]
+        agent = cls(
+            net["arch"],
+            net["n_obs"],
+            meta["names"],
+            cfg,
+            hidden=net["hidden"],
+            circular=net["circular"],
+            seed=seed,
+        )
+        try:
+            agent.load_state_dict(state)
+        except (KeyError, RuntimeError, ValueError) as exc:
+            first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+            raise NavTunerError(
+                f"checkpoint {path} does not fit its own metadata: {first}"
+            ) from None
+        return agent

@@ -1,0 +1,246 @@
+"""Supervised tuners trained on arrays: classifiers and regressors over the bins.
+
+Inputs `X` are model inputs built by `models.build_inputs` (observation vector
+followed by the normalised bin indices of the applied parameters); labels are
+the best values (REFERENCE section 5) of the parameters `names` for the
+density each sample was recorded in.
+
+- classifier: one head of bin logits per parameter, cross-entropy averaged
+  over the heads;
+- regressor: one output per parameter, MSE on the value normalised to [0, 1]
+  over the parameter's bin span; a prediction is snapped to the nearest bin
+  (`params.nearest_bin`) in value space.
+
+The validation split is a seeded permutation; every epoch logs train loss,
+validation loss and validation accuracy per parameter (a regressor's accuracy is
+that of its snapped bins).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+import torch
+from torch import nn
+
+from navtuner_cli import params as P
+from navtuner_cli.errors import NavTunerError
+from navtuner_cli.learn import checkpoint
+from navtuner_cli.learn.models import SupervisedNet, build_net, net_config, seeded
+
+TASKS = ("classifier", "regressor")
+
+
+def _span(names) -> tuple[np.ndarray, np.ndarray]:
+    lo = np.array([min(P.BINS[n]) for n in names], dtype=np.float32)
+    hi = np.array([max(P.BINS[n]) for n in names], dtype=np.float32)
+    return lo, hi
+
+
+class SupervisedModel:
+    """A trained `SupervisedNet` plus what it predicts (task, parameter names)."""
+
+    def __init__(self, net: SupervisedNet, task: str, names, net_cfg: dict, meta=None):
+        if task not in TASKS:
+            raise NavTunerError(f"unknown supervised task {task!r}; choose one of {list(TASKS)}")
+        self.net, self.task, self.names, self.net_cfg = net, task, tuple(names), net_cfg
+        self.meta = dict(meta or {})
+        self._lo, self._hi = _span(self.names)
+        self._bins = [np.asarray(P.BINS[n], dtype=np.float64) for n in self.names]
+
+    @property
+    def n_in(self) -> int:
+        return self.net_cfg["n_obs"] + self.net_cfg["n_par"]
+
+    def indices_from_outputs(self, outputs: list[torch.Tensor]) -> np.ndarray:
+        """Bin index per parameter, (B, n_par), from the heads' outputs."""
+        if self.task == "classifier":
+            return torch.stack([o.argmax(dim=1) for o in outputs], dim=1).numpy()
+        norm = torch.cat(outputs, dim=1).numpy()
+        values = self._lo + norm * (self._hi - self._lo)
+        out = np.empty(values.shape, dtype=np.int64)
+        for j, bins in enumerate(self._bins):
+            out[:, j] = np.abs(values[:, j, None] - bins[None, :]).argmin(axis=1)
+        return out
+
+    def predict_indices(self, X) -> np.ndarray:
+        self.net.eval()
+        with torch.no_grad():
+            outputs = self.net(torch.as_tensor(np.asarray(X), dtype=torch.float32))
+        return self.indices_from_outputs(outputs)
+
+    def predict_values(self, X) -> list[dict]:
+        return [
+            {n: P.bin_value(n, int(i)) for n, i in zip(self.names, row, strict=True)}
+            for row in self.predict_indices(X)
+        ]
+
+    def save(self, path, space: str, observation: str, **meta):
+        full = checkpoint.standard_meta(
+            kind=self.task,
+            space=space,
+            arch=self.net_cfg["arch"],
+            observation=observation,
+            n_obs=self.net_cfg["n_obs"],
+            names=list(self.names),
+            net=self.net_cfg,
+        )
+        full.update({k: v for k, v in self.meta.items() if k in ("metrics", "n_train", "n_val")})
+        full.update(meta)
+        return checkpoint.save(path, {"net": self.net.state_dict()}, full)
+
+    @classmethod
+    def load(cls, path, expect: dict | None = None) -> SupervisedModel:
+        expect = dict(expect or {})
+        expect.setdefault("kind", TASKS)
+        state, meta = checkpoint.load(path, expect)
+        try:
+            net = build_net(SupervisedNet, meta["net"])
+            net.load_state_dict(state["net"])
+        except (KeyError, TypeError, RuntimeError) as exc:
+            first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+            raise NavTunerError(
+                f"checkpoint {path} does not fit its own metadata: {first}"
+            ) from None
+        net.eval()
+        return cls(net, meta["kind"], meta["names"], meta["net"], meta)
+
+
+def labels_to_targets(y_values, names, task: str) -> np.ndarray:
+    """Training targets from best values (N, n_par): bin indices (classifier,
+    values must lie on bins) or values normalised to [0, 1] (regressor)."""
+    y = np.asarray(y_values, dtype=np.float64)
+    if y.ndim != 2 or y.shape[1] != len(names):
+        raise NavTunerError(
+            f"labels must be (samples, {len(names)}) for {list(names)}, got {y.shape}"
+        )
+    if not np.all(np.isfinite(y)):
+        raise NavTunerError("labels contain NaN or infinite values")
+    if task == "classifier":
+        return np.stack(
+            [[P.bin_index(n, v) for v in y[:, j]] for j, n in enumerate(names)], axis=1
+        ).astype(np.int64)
+    lo, hi = _span(names)
+    return ((y - lo) / (hi - lo)).astype(np.float32)
+
+
+def train_supervised(
+    X,
+    y_values,
+    params_names,
+    arch: str,
+    task: str,
+    epochs: int = 60,
+    lr: float = 1e-3,
+    batch_size: int = 128,
+    val_fraction: float = 0.2,
+    seed: int = 0,
+    log: Callable[[dict], None] | None = None,
+    *,
+    n_obs: int | None = None,
+    hidden=(256, 128),
+    circular: bool = True,
+    optimizer: str = "adam",
+    momentum: float = 0.9,
+    weight_decay: float = 0.0,
+) -> tuple[SupervisedModel, dict]:
+    """Fit a classifier or regressor; returns (model, metrics).
+
+    `X` is (N, n_obs + len(params_names)); `n_obs` defaults to that split.
+    `metrics` = {"history": [per-epoch dicts], "final": last epoch, "n_train",
+    "n_val"}; `log` receives each per-epoch dict as it is computed.
+    """
+    if task not in TASKS:
+        raise NavTunerError(f"unknown supervised task {task!r}; choose one of {list(TASKS)}")
+    names = tuple(params_names)
+    X = np.asarray(X, dtype=np.float32)
+    if X.ndim != 2 or len(X) == 0:
+        raise NavTunerError(
+            f"training inputs must be a non-empty (samples, features) array, got {X.shape}"
+        )
+    n_par = len(names)
+    n_obs = X.shape[1] - n_par if n_obs is None else int(n_obs)
+    if n_obs <= 0 or n_obs + n_par != X.shape[1]:
+        raise NavTunerError(f"inputs have {X.shape[1]} features, expected n_obs + {n_par}")
+    targets = labels_to_targets(y_values, names, task)
+    if len(targets) != len(X):
+        raise NavTunerError(f"{len(X)} inputs but {len(targets)} labels")
+    if not 0.0 <= val_fraction < 1.0:
+        raise NavTunerError(f"val_fraction must lie in [0, 1), got {val_fraction}")
+
+    rng = np.random.default_rng(seed)
+    order = rng.permutation(len(X))
+    n_val = int(round(val_fraction * len(X)))
+    if val_fraction > 0 and len(X) >= 2:
+        n_val = min(max(n_val, 1), len(X) - 1)
+    val_idx, train_idx = order[:n_val], order[n_val:]
+
+    heads = [len(P.BINS[n]) for n in names] if task == "classifier" else [1] * n_par
+    cfg = net_config(arch, n_obs, n_par, heads, hidden, circular)
+    with seeded(seed):
+        net = build_net(SupervisedNet, cfg)
+    model = SupervisedModel(net, task, names, cfg)
+    if optimizer == "adam":
+        opt = torch.optim.Adam(net.parameters(), lr=lr, weight_decay=weight_decay)
+    elif optimizer == "sgd":
+        opt = torch.optim.SGD(net.parameters(), lr=lr, momentum=momentum, weight_decay=weight_decay)
+    else:
+        raise NavTunerError(f"unknown optimizer {optimizer!r}; use adam or sgd")
+
+    Xt = torch.from_numpy(X)
+    Tt = torch.from_numpy(targets)
+
+    def loss_of(outputs, t):
+        if task == "classifier":
+            return torch.stack(
+                [nn.functional.cross_entropy(o, t[:, j]) for j, o in enumerate(outputs)]
+            ).mean()
+        return nn.functional.mse_loss(torch.cat(outputs, dim=1), t)
+
+    true_idx = (
+        targets
+        if task == "classifier"
+        else np.stack(
+            [
+                [P.nearest_bin(n, v) for v in np.asarray(y_values)[:, j]]
+                for j, n in enumerate(names)
+            ],
+            axis=1,
+        )
+    )
+    history = []
+    for epoch in range(1, int(epochs) + 1):
+        net.train()
+        perm = train_idx[rng.permutation(len(train_idx))]
+        total, count = 0.0, 0
+        for start in range(0, len(perm), int(batch_size)):
+            b = torch.from_numpy(perm[start : start + int(batch_size)])
+            loss = loss_of(net(Xt[b]), Tt[b])
+            opt.zero_grad(set_to_none=True)
+            loss.backward()
+            opt.step()
+            total += float(loss.detach()) * len(b)
+            count += len(b)
+        row = {"epoch": epoch, "losses/train": total / max(count, 1)}
+        if n_val:
+            net.eval()
+            vb = torch.from_numpy(val_idx)
+            with torch.no_grad():
+                outputs = net(Xt[vb])
+                row["losses/val"] = float(loss_of(outputs, Tt[vb]))
+            pred = model.indices_from_outputs(outputs)
+            for j, n in enumerate(names):
+                row[f"val/accuracy/{n}"] = float(np.mean(pred[:, j] == true_idx[val_idx, j]))
+        history.append(row)
+        if log is not None:
+            log(row)
+    net.eval()
+    metrics = {
+        "history": history,
+        "final": history[-1] if history else {},
+        "n_train": int(len(train_idx)),
+        "n_val": int(n_val),
+    }
+    model.meta = {"metrics": metrics["final"], "n_train": metrics["n_train"], "n_val": n_val}
+    return model, metrics

@@ -1,0 +1,214 @@
+"""Numba kernels of the costmap: depth-scan ray traversal and incremental inflation.
+
+Arrays are flat views of (ny, nx) grids. The inflation kernel is the list of cell
+offsets within the kernel radius sorted by distance (`kdy`, `kdx`, `kd` [m], and
+`kc`, the cell cost at that distance), so the nearest lethal cell of any cell is the
+first lethal hit when walking the kernel.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True)
+def scan_changes(
+    lethal,
+    stamp,
+    scan_id,
+    nx,
+    ny,
+    x0,
+    y0,
+    res,
+    px,
+    py,
+    yaw,
+    ranges,
+    angles,
+    range_min,
+    range_max,
+    clear_margin,
+    clear_tol,
+):
+    """Cells a depth scan clears and marks (flat indices), without applying them.
+
+    A return at r <= range_max marks its cell. Each ray clears the lethal cells it
+    crosses whose centre lies within `clear_tol` [m] of the ray and projects onto it
+    before r - clear_margin (before range_max for rays without a return); cells hit
+    by this scan are never cleared by it. Grazing rays pass through cell corners
+    only, so the centre tolerance stops them from wiping obstacle cells marked by
+    a neighbouring ray. `stamp` is a per-cell scratch array: 2*scan_id = hit in this
+    scan, 2*scan_id + 1 = already listed."""
+    nr = ranges.shape[0]
+    hit_mark = 2 * scan_id
+    listed = hit_mark + 1
+    hits = np.empty(nr, dtype=np.int64)
+    nh = 0
+    for i in range(nr):
+        r = ranges[i]
+        if not (r >= range_min and r <= range_max):
+            continue
+        th = yaw + angles[i]
+        ix = int(math.floor((px + r * math.cos(th) - x0) / res))
+        iy = int(math.floor((py + r * math.sin(th) - y0) / res))
+        if ix < 0 or ix >= nx or iy < 0 or iy >= ny:
+            continue
+        u = iy * nx + ix
+        hits[nh] = u
+        nh += 1
+        stamp[u] = hit_mark
+    gx = (px - x0) / res
+    gy = (py - y0) / res
+    tol = clear_tol / res
+    # A ray visits at most 2 cells per cell length travelled (+ its first cell).
+    cleared = np.empty(nr * (2 * int(range_max / res) + 4), dtype=np.int64)
+    nc = 0
+    for i in range(nr):
+        r = ranges[i]
+        if r != r or r < range_min:
+            continue  # NaN or too close: no information along the ray
+        if r <= range_max:
+            length = (r - clear_margin) / res
+        else:
+            length = range_max / res
+        if length <= 0.0:
+            continue
+        th = yaw + angles[i]
+        dx = math.cos(th)
+        dy = math.sin(th)
+        ix = int(math.floor(gx))
+        iy = int(math.floor(gy))
+        if dx > 0.0:
+            sx = 1
+            tmx = (ix + 1 - gx) / dx
+            tdx = 1.0 / dx
+        elif dx < 0.0:
+            sx = -1
+            tmx = (gx - ix) / -dx
+            tdx = -1.0 / dx
+        else:
+            sx = 0
+            tmx = np.inf
+            tdx = np.inf
+        if dy > 0.0:
+            sy = 1
+            tmy = (iy + 1 - gy) / dy
+            tdy = 1.0 / dy
+        elif dy < 0.0:
+            sy = -1
+            tmy = (gy - iy) / -dy
+            tdy = -1.0 / dy
+        else:
+            sy = 0
+            tmy = np.inf
+            tdy = np.inf
+        t = 0.0
+        while t < length:
+            if ix < 0 or ix >= nx or iy < 0 or iy >= ny:
+                break
+            u = iy * nx + ix
+            if lethal[u] and stamp[u] != hit_mark and stamp[u] != listed:
+                ex = ix + 0.5 - gx
+                ey = iy + 0.5 - gy
+                tc = ex * dx + ey * dy
+                if tc >= 0.0 and tc < length and abs(ex * dy - ey * dx) <= tol:
+                    cleared[nc] = u
+                    nc += 1
+                    stamp[u] = listed
+            if tmx < tmy:
+                t = tmx
+                tmx += tdx
+                ix += sx
+            else:
+                t = tmy
+                tmy += tdy
+                iy += sy
+    marked = np.empty(nh, dtype=np.int64)
+    nm = 0
+    for i in range(nh):
+        u = hits[i]
+        if stamp[u] == hit_mark and not lethal[u]:
+            marked[nm] = u
+            nm += 1
+        stamp[u] = listed
+    return cleared[:nc].copy(), marked[:nm].copy()
+
+
+@njit(cache=True)
+def apply_changes(lethal, dist, cost, nx, ny, cleared, marked, kdy, kdx, kd, kc, dirty, dirty_id):
+    """Set `cleared` cells free and `marked` cells lethal; update distance and cost.
+
+    A new lethal cell can only lower distances, so its kernel is stamped with a min.
+    A cleared cell may raise the distance of any cell within the kernel radius, so
+    those cells are recomputed by walking the sorted kernel to the first lethal
+    cell. `dirty` is a per-cell scratch stamp. Returns the bounding box
+    (y0, y1, x0, x1, exclusive ends) of cells whose cost may have decreased, or
+    y0 = -1 if none."""
+    for i in range(cleared.shape[0]):
+        lethal[cleared[i]] = False
+    for i in range(marked.shape[0]):
+        lethal[marked[i]] = True
+    nk = kd.shape[0]
+    by0 = ny
+    by1 = -1
+    bx0 = nx
+    bx1 = -1
+    if cleared.shape[0] > 0:
+        todo = np.empty(cleared.shape[0] * nk, dtype=np.int64)
+        nt = 0
+        for i in range(cleared.shape[0]):
+            u = cleared[i]
+            uy = u // nx
+            ux = u - uy * nx
+            for k in range(nk):
+                jy = uy + kdy[k]
+                jx = ux + kdx[k]
+                if jy < 0 or jy >= ny or jx < 0 or jx >= nx:
+                    continue
+                v = jy * nx + jx
+                if dirty[v] == dirty_id:
+                    continue
+                dirty[v] = dirty_id
+                todo[nt] = v
+                nt += 1
+                by0 = min(by0, jy)
+                by1 = max(by1, jy)
+                bx0 = min(bx0, jx)
+                bx1 = max(bx1, jx)
+        for i in range(nt):
+            v = todo[i]
+            vy = v // nx
+            vx = v - vy * nx
+            d = np.float32(np.inf)
+            cv = np.float32(0.0)
+            for k in range(nk):
+                jy = vy + kdy[k]
+                jx = vx + kdx[k]
+                if jy < 0 or jy >= ny or jx < 0 or jx >= nx:
+                    continue
+                if lethal[jy * nx + jx]:
+                    d = kd[k]
+                    cv = kc[k]
+                    break
+            dist[v] = d
+            cost[v] = cv
+    for i in range(marked.shape[0]):
+        u = marked[i]
+        uy = u // nx
+        ux = u - uy * nx
+        for k in range(nk):
+            jy = uy + kdy[k]
+            jx = ux + kdx[k]
+            if jy < 0 or jy >= ny or jx < 0 or jx >= nx:
+                continue
+            v = jy * nx + jx
+            if kd[k] < dist[v]:
+                dist[v] = kd[k]
+                cost[v] = kc[k]
+    if by1 < 0:
+        return -1, -1, -1, -1
+    return by0, by1 + 1, bx0, bx1 + 1

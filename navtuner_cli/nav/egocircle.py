@@ -1,0 +1,208 @@
+"""The egocircle: an egocentric polar obstacle memory around the robot (REFERENCE section 1).
+
+`EgoCircle` owns the obstacle points the local planner sees. It keeps up to
+`points_per_bin` 2-D points (robot frame) in each of `n_bins` angular cells,
+bin i centred at angle -pi + (i + 0.5) * 2 pi / n_bins, nearest first.
+
+Each `update(pose, ranges, angles, range_max)`:
+
+1. moves the stored points by the odometry change (the difference between the
+   previous and the new ground-truth pose), so obstacles that left the sensor's
+   field of view are remembered;
+2. clears, inside the field of view, stored points that the new scan sees
+   through: a bin's observed range is the minimum over the rays falling in it
+   (rays without a return count as `max_range`; bins between two rays take the
+   nearer of the two), and a stored point closer than that range minus
+   `clear_tolerance` is dropped;
+3. inserts the new returns (range_min < r <= range_max, finite) and re-bins
+   everything, keeping the nearest `points_per_bin` per bin; points beyond
+   `max_range` are dropped.
+
+Points are stored up to the sensor range (`max_range`, 5.5 m) and clipped only
+at query time: `ranges(radius)` gives the per-bin minimum range clipped at the
+egocircle radius d_LA, so changing d_LA at runtime needs no rebuild, and
+`observation()` (the tuner's input) does not depend on the current d_LA.
+`ranges` are planar distances from the robot centre along each ray at `angles`
+(robot frame), as `sim.Simulator.scan` returns them.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True)
+def _insert(px, py, n_bins, k, max_range, out_xy, out_r, out_cnt):
+    """Bin points (robot frame), keeping the `k` nearest per bin sorted by range."""
+    width = 2.0 * np.pi / n_bins
+    for i in range(px.shape[0]):
+        x = px[i]
+        y = py[i]
+        r = np.sqrt(x * x + y * y)
+        if r > max_range or r < 1e-6:
+            continue
+        b = int((np.arctan2(y, x) + np.pi) / width)
+        if b >= n_bins:
+            b = n_bins - 1
+        elif b < 0:
+            b = 0
+        c = out_cnt[b]
+        if c == k and r >= out_r[b, k - 1]:
+            continue
+        j = c if c < k else k - 1
+        while j > 0 and out_r[b, j - 1] > r:
+            out_r[b, j] = out_r[b, j - 1]
+            out_xy[b, j, 0] = out_xy[b, j - 1, 0]
+            out_xy[b, j, 1] = out_xy[b, j - 1, 1]
+            j -= 1
+        out_r[b, j] = r
+        out_xy[b, j, 0] = x
+        out_xy[b, j, 1] = y
+        if c < k:
+            out_cnt[b] = c + 1
+
+
+@njit(cache=True)
+def _update(xy, cnt, dx, dy, dth, scan_r, scan_a, range_min, range_max, max_range, tol, k):
+    """One egocircle update; returns the new (xy, r, cnt) arrays."""
+    n_bins = cnt.shape[0]
+    width = 2.0 * np.pi / n_bins
+    c = np.cos(dth)
+    s = np.sin(dth)
+    # Observed range per bin inside the field of view (inf: bin not observed).
+    obs = np.full(n_bins, np.inf)
+    n_rays = scan_r.shape[0]
+    prev_b = -1
+    prev_r = 0.0
+    for j in range(n_rays):
+        r = scan_r[j]
+        if not np.isfinite(r) or r > range_max:
+            r = max_range  # no return: the ray saw free space up to the sensor range
+        elif r < range_min:
+            prev_b = -1
+            continue  # unresolved reading: says nothing about free space
+        b = int((scan_a[j] + np.pi) / width)
+        b = min(max(b, 0), n_bins - 1)
+        if r < obs[b]:
+            obs[b] = r
+        if prev_b >= 0 and b - prev_b > 1:
+            fill = min(prev_r, r)
+            for q in range(prev_b + 1, b):
+                if fill < obs[q]:
+                    obs[q] = fill
+        prev_b = b
+        prev_r = r
+    # Move the stored points into the new robot frame and drop seen-through ones.
+    total = 0
+    for b in range(n_bins):
+        total += cnt[b]
+    px = np.empty(total + n_rays)
+    py = np.empty(total + n_rays)
+    m = 0
+    for b in range(n_bins):
+        for q in range(cnt[b]):
+            x0 = xy[b, q, 0] - dx
+            y0 = xy[b, q, 1] - dy
+            x = c * x0 + s * y0
+            y = -s * x0 + c * y0
+            r = np.sqrt(x * x + y * y)
+            nb = int((np.arctan2(y, x) + np.pi) / width)
+            nb = min(max(nb, 0), n_bins - 1)
+            if np.isfinite(obs[nb]) and r < obs[nb] - tol:
+                continue
+            px[m] = x
+            py[m] = y
+            m += 1
+    for j in range(n_rays):
+        r = scan_r[j]
+        if np.isfinite(r) and range_min <= r <= range_max:
+            px[m] = r * np.cos(scan_a[j])
+            py[m] = r * np.sin(scan_a[j])
+            m += 1
+    out_xy = np.zeros((n_bins, k, 2))
+    out_r = np.full((n_bins, k), np.inf)
+    out_cnt = np.zeros(n_bins, dtype=np.int64)
+    _insert(px[:m], py[:m], n_bins, k, max_range, out_xy, out_r, out_cnt)
+    return out_xy, out_r, out_cnt
+
+
+class EgoCircle:
+    """Polar obstacle memory in the robot frame (see the module docstring)."""
+
+    def __init__(
+        self,
+        n_bins: int = 512,
+        max_range: float = 5.5,
+        points_per_bin: int = 3,
+        range_min: float = 0.05,
+        clear_tolerance: float = 0.05,
+    ):
+        self.n_bins = int(n_bins)
+        self.max_range = float(max_range)  # [m]
+        self.points_per_bin = int(points_per_bin)
+        self.range_min = float(range_min)  # [m]
+        self.clear_tolerance = float(clear_tolerance)  # [m]
+        self.bin_width = 2.0 * np.pi / self.n_bins  # [rad]
+        self.bin_angles = -np.pi + (np.arange(self.n_bins) + 0.5) * self.bin_width
+        self._cos = np.cos(self.bin_angles)
+        self._sin = np.sin(self.bin_angles)
+        self.reset()
+
+    def reset(self) -> None:
+        self._xy = np.zeros((self.n_bins, self.points_per_bin, 2))
+        self._r = np.full((self.n_bins, self.points_per_bin), np.inf)
+        self._cnt = np.zeros(self.n_bins, dtype=np.int64)
+        self._pose: np.ndarray | None = None
+
+    @property
+    def pose(self) -> np.ndarray | None:
+        """World pose (x, y, theta) of the frame the points are stored in."""
+        return None if self._pose is None else self._pose.copy()
+
+    def update(
+        self, pose: np.ndarray, ranges: np.ndarray, angles: np.ndarray, range_max: float
+    ) -> None:
+        pose = np.asarray(pose, dtype=float).reshape(3)
+        if self._pose is None:
+            dx = dy = dth = 0.0
+        else:
+            # Odometry change expressed in the previous robot frame.
+            ox, oy, oth = self._pose
+            wx, wy = pose[0] - ox, pose[1] - oy
+            co, so = np.cos(oth), np.sin(oth)
+            dx = co * wx + so * wy
+            dy = -so * wx + co * wy
+            dth = float(np.arctan2(np.sin(pose[2] - oth), np.cos(pose[2] - oth)))
+        self._xy, self._r, self._cnt = _update(
+            self._xy,
+            self._cnt,
+            float(dx),
+            float(dy),
+            float(dth),
+            np.ascontiguousarray(ranges, dtype=float),
+            np.ascontiguousarray(angles, dtype=float),
+            self.range_min,
+            float(min(range_max, self.max_range)),
+            self.max_range,
+            self.clear_tolerance,
+            self.points_per_bin,
+        )
+        self._pose = pose.copy()
+
+    def min_ranges(self) -> np.ndarray:
+        """(n_bins,) nearest stored range per bin, inf where a bin is empty [m]."""
+        return self._r[:, 0].copy()
+
+    def ranges(self, radius: float) -> np.ndarray:
+        """(n_bins,) nearest range per bin clipped at `radius` (the egocircle radius d_LA)."""
+        return np.minimum(self._r[:, 0], float(radius))
+
+    def points(self, radius: float) -> np.ndarray:
+        """(M, 2) stored points (robot frame) closer than `radius`."""
+        mask = self._r < float(radius)
+        return self._xy[mask]
+
+    def observation(self) -> np.ndarray:
+        """(n_bins,) min(range, max_range) / max_range in [0, 1]; independent of d_LA."""
+        return np.minimum(self._r[:, 0], self.max_range) / self.max_range

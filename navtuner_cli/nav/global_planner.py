@@ -1,0 +1,284 @@
+"""The global planner: NavFn-equivalent optimal paths on the inflated costmap.
+
+Paths are optimal on the 8-connected cell graph of `navtuner_cli.nav._numba_search`:
+a move costs its length times 1 + cost_weight * (mean cell cost of its two cells),
+lethal and inscribed cells are impassable and diagonal moves never cut a corner of
+one. The default weight 4 is NavFn's: cost 50 + 0.8 * c for ROS costs c <= 252 is
+50 * (1 + 4.03 * c / 252).
+
+Speed comes from Generalized Adaptive A* with the goal fixed for an episode: the
+first plan runs one Dijkstra from the goal over the whole map; that cost-to-go
+field is the A* heuristic of every later plan. It stays admissible and consistent
+while costs only rise (obstacles being sensed); after each search the expanded
+cells' values are raised to cost* - g (tighter, still consistent); where costs fell
+(cells cleared) the field is repaired by propagating the decrease. A replan whose
+path is unaffected therefore expands little more than the path's cells.
+
+Start in a non-traversable cell (the robot brushing an obstacle makes its own cell
+inscribed): the plan first leaves through inscribed (never lethal) cells, priced
+at the highest inflation cost, by the cheapest way within `escape_radius`; no such
+way means no plan. A goal cell that is not traversable means no plan.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from navtuner_cli.nav import _numba_search as _s
+from navtuner_cli.nav.costmap import Costmap
+
+DEFAULT_COST_WEIGHT = 4.0
+
+
+@dataclass
+class Plan:
+    path: np.ndarray  # (N, 2) world xy [m]: robot position, cell centres, goal position
+    cost: float  # path cost on the cell graph (metres weighted by cell costs)
+    length: float  # polyline length of `path` [m]
+    cells: np.ndarray = field(default_factory=lambda: np.empty((0, 2), dtype=np.int64))
+    expanded: int = 0  # cells expanded by the search (diagnostics)
+
+
+class _Buffers:
+    """Per-cell search state reused across searches (never cleared; see `astar`)."""
+
+    def __init__(self, n: int):
+        self.g = np.zeros(n, dtype=np.float64)
+        self.parent = np.full(n, -1, dtype=np.int64)
+        self.stamp = np.zeros(n, dtype=np.int64)
+        self.epoch = 0
+        self.hk = np.empty(n, dtype=np.float64)
+        self.hn = np.empty(n, dtype=np.int64)
+        self.pos = np.full(n, -1, dtype=np.int64)
+        self.closed = np.empty(n, dtype=np.int64)
+
+    def next_epoch(self) -> int:
+        self.epoch += 1
+        return self.epoch
+
+
+def _search(cost_flat, nx, ny, w, res, goal, seeds, seed_g, heur, use_field, buf):
+    epoch = buf.next_epoch()
+    total, expanded = _s.astar(
+        cost_flat,
+        nx,
+        ny,
+        w,
+        res,
+        goal,
+        seeds,
+        seed_g,
+        heur,
+        use_field,
+        buf.g,
+        buf.parent,
+        buf.stamp,
+        epoch,
+        buf.hk,
+        buf.hn,
+        buf.pos,
+        buf.closed,
+    )
+    if not np.isfinite(total):
+        return None, expanded
+    return (_s.extract_path(buf.parent, goal, nx), float(total)), expanded
+
+
+def grid_shortest_path(
+    cost_grid,
+    start_cell,
+    goal_cell,
+    resolution: float = 1.0,
+    cost_weight: float = DEFAULT_COST_WEIGHT,
+):
+    """Optimal 8-connected path on a cell-cost grid (module's move model, A* octile).
+
+    `cost_grid` (ny, nx): cell costs >= 0, inf = impassable (the `Costmap.cost`
+    convention); cells are (iy, ix). Returns (cells (N, 2) int64 from start to goal,
+    cost) or None if the goal is unreachable or either end is impassable."""
+    c = np.ascontiguousarray(cost_grid, dtype=np.float32)
+    ny, nx = c.shape
+    sy, sx = (int(v) for v in start_cell)
+    gy, gx = (int(v) for v in goal_cell)
+    for iy, ix in ((sy, sx), (gy, gx)):
+        if not (0 <= iy < ny and 0 <= ix < nx) or not np.isfinite(c[iy, ix]):
+            return None
+    buf = _Buffers(ny * nx)
+    seeds = np.array([sy * nx + sx], dtype=np.int64)
+    found, _ = _search(
+        c.reshape(-1),
+        nx,
+        ny,
+        float(cost_weight),
+        float(resolution),
+        gy * nx + gx,
+        seeds,
+        np.zeros(1),
+        np.empty(1),
+        False,
+        buf,
+    )
+    return found
+
+
+class GlobalPlanner:
+    """Replans optimal paths from the robot to a fixed goal on a live `Costmap`."""
+
+    def __init__(
+        self,
+        costmap: Costmap,
+        goal_xy,
+        cost_weight: float = DEFAULT_COST_WEIGHT,
+        escape_radius: float | None = None,
+    ):
+        self.costmap = costmap
+        self.cost_weight = float(cost_weight)
+        # Far enough to leave the inscribed ring of an obstacle the robot touches.
+        r = 2.0 * costmap.robot_radius if escape_radius is None else float(escape_radius)
+        self.escape_cells = max(1, int(np.ceil(r / costmap.resolution)))
+        ny, nx = costmap.cost.shape
+        self._buf = _Buffers(ny * nx)
+        self._field = np.full(ny * nx, np.inf)
+        self._field_version = -1  # costmap version the field is consistent with
+        self._decrease_index = 0  # entries of costmap.decreases already repaired
+        self.field_builds = 0  # full Dijkstra runs (diagnostics)
+        self.field_repairs = 0  # decrease repairs (diagnostics)
+        self.last_expanded = 0
+        self.goal_xy = (float(goal_xy[0]), float(goal_xy[1]))
+        gy, gx = costmap.grid.world_to_cell(self.goal_xy[0], self.goal_xy[1])
+        self.goal_cell = (int(gy), int(gx))
+
+    def _goal_flat(self) -> int | None:
+        gy, gx = self.goal_cell
+        ny, nx = self.costmap.cost.shape
+        if not (0 <= gy < ny and 0 <= gx < nx):
+            return None
+        return gy * nx + gx
+
+    def _sync_field(self, goal: int):
+        cm = self.costmap
+        ny, nx = cm.cost.shape
+        c = cm.cost.reshape(-1)
+        res, w, buf = cm.resolution, self.cost_weight, self._buf
+        if self._field_version < 0 or self._field[goal] != 0.0:
+            _s.dijkstra_field(c, nx, ny, w, res, goal, self._field, buf.hk, buf.hn, buf.pos)
+            self.field_builds += 1
+        elif cm.version != self._field_version:
+            for version, (y0, y1, x0, x1) in cm.decreases[self._decrease_index :]:
+                if version > self._field_version:
+                    _s.repair_field(
+                        c,
+                        nx,
+                        ny,
+                        w,
+                        res,
+                        self._field,
+                        y0 - 1,
+                        y1 + 1,
+                        x0 - 1,
+                        x1 + 1,
+                        buf.hk,
+                        buf.hn,
+                        buf.pos,
+                    )
+                    self.field_repairs += 1
+        self._field_version = cm.version
+        self._decrease_index = len(cm.decreases)
+
+    def _seeds(self, start: int):
+        cm = self.costmap
+        c = cm.cost.reshape(-1)
+        if np.isfinite(c[start]):
+            return np.array([start], dtype=np.int64), np.zeros(1), None
+        ny, nx = cm.cost.shape
+        seeds, seed_g, wparent, wcell = _s.escape_seeds(
+            c,
+            cm.lethal.reshape(-1),
+            nx,
+            ny,
+            self.cost_weight,
+            cm.resolution,
+            start,
+            self.escape_cells,
+        )
+        return seeds, seed_g, (wparent, wcell)
+
+    def _escape_prefix(self, escape, seed: int) -> list[int]:
+        """Flat cells from the start to `seed` (exclusive) through the escape window."""
+        wparent, wcell = escape
+        i = int(np.flatnonzero(wcell == seed)[0])
+        chain = []
+        i = int(wparent[i])
+        while i >= 0:
+            chain.append(int(wcell[i]))
+            i = int(wparent[i])
+        return chain[::-1]
+
+    def plan(self, start_xy) -> Plan | None:
+        """Optimal path from `start_xy` to the goal on the current costmap, or None."""
+        cm = self.costmap
+        ny, nx = cm.cost.shape
+        goal = self._goal_flat()
+        sy, sx = cm.grid.world_to_cell(float(start_xy[0]), float(start_xy[1]))
+        sy, sx = int(sy), int(sx)
+        if goal is None or not (0 <= sy < ny and 0 <= sx < nx):
+            return None
+        if not np.isfinite(cm.cost.reshape(-1)[goal]):
+            self.last_expanded = 0
+            return None
+        self._sync_field(goal)
+        start = sy * nx + sx
+        seeds, seed_g, escape = self._seeds(start)
+        if seeds.size == 0:
+            self.last_expanded = 0
+            return None
+        found, expanded = _search(
+            cm.cost.reshape(-1),
+            nx,
+            ny,
+            self.cost_weight,
+            cm.resolution,
+            goal,
+            seeds,
+            seed_g,
+            self._field,
+            True,
+            self._buf,
+        )
+        self.last_expanded = expanded
+        if found is None:
+            return None
+        cells, total = found
+        if escape is not None:
+            first = int(cells[0, 0]) * nx + int(cells[0, 1])
+            prefix = self._escape_prefix(escape, first)
+            if prefix:
+                pre = np.stack(np.divmod(np.asarray(prefix, dtype=np.int64), nx), axis=1)
+                cells = np.concatenate([pre, cells])
+        xs, ys = cm.grid.cell_to_world(cells[:, 0], cells[:, 1])
+        path = np.stack([xs, ys], axis=1)
+        path[0] = (float(start_xy[0]), float(start_xy[1]))
+        path[-1] = self.goal_xy
+        length = float(np.hypot(*np.diff(path, axis=0).T).sum()) if len(path) > 1 else 0.0
+        return Plan(path=path, cost=total, length=length, cells=cells, expanded=expanded)
+
+
+def warmup():
+    """Compile (or load from cache) every numba kernel of the nav planning stack."""
+    from navtuner_cli.nav.reference import reference_path
+    from navtuner_cli.worlds.grid import Grid
+
+    data = np.zeros((12, 12), dtype=bool)
+    data[0, :] = True
+    data[5, 2:9] = True
+    grid = Grid(data=data, origin=(0.0, 0.0), resolution=0.1)
+    cm = Costmap(grid, robot_radius=0.1, inflation_radius=0.3)
+    planner = GlobalPlanner(cm, (0.55, 1.05))
+    planner.plan((0.55, 0.25))
+    cm.update((0.55, 0.25, np.pi / 2), np.array([0.3, 9.0]), np.array([0.0, 0.1]), 1.0)
+    cm.set_cells([[5, 3]], False)
+    planner.plan((0.55, 0.15))
+    grid_shortest_path(cm.cost, (3, 3), (8, 3), 0.1)
+    reference_path(grid, (0.55, 0.25), (0.55, 1.05), 0.1)

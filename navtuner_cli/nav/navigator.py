@@ -1,0 +1,134 @@
+"""The navigator: glues costmap, global planner, egocircle and local planner.
+
+It holds the current `Params` (the 7 tunable parameters) and accepts new ones
+while running: `set_params` is the dynamic-reconfiguration hook the tuners use.
+One `step` is one local planning cycle (5 Hz): update the maps from the scan,
+replan globally when due (every 1/f_GP s) or on an event (the local planner
+found nothing feasible, or a newly sensed obstacle blocks the current path),
+then ask the local planner for (v, w).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from navtuner_cli.nav.costmap import Costmap
+from navtuner_cli.nav.egocircle import EgoCircle
+from navtuner_cli.nav.global_planner import GlobalPlanner, Plan
+from navtuner_cli.nav.local_planner import LocalPlanner, LocalResult
+from navtuner_cli.params import Params
+from navtuner_cli.spec import PlannerSpec, RobotSpec
+from navtuner_cli.worlds.grid import Grid
+
+COMPONENTS = ("costmap", "egocircle", "global_planner", "local_planner")
+
+
+@dataclass
+class NavStep:
+    v: float  # [m/s]
+    w: float  # [rad/s]
+    local: LocalResult
+    replanned: bool
+    replan_reason: str  # "", "period", "infeasible", "blocked", "no_path"
+
+
+@dataclass
+class NavTimers:
+    """Accumulated wall time per component [s] and replan durations [s]."""
+
+    total: dict = field(default_factory=lambda: dict.fromkeys(COMPONENTS, 0.0))
+    replans: list = field(default_factory=list)
+
+
+class Navigator:
+    def __init__(
+        self,
+        known: Grid,
+        goal,
+        planner: PlannerSpec,
+        robot: RobotSpec,
+        params: Params,
+        range_max: float,
+    ):
+        self.goal = np.asarray(goal, dtype=float)[:2]
+        self.planner_spec = planner
+        self.robot = robot
+        self.range_max = float(range_max)
+        self.costmap = Costmap(
+            known,
+            robot.radius,
+            inflation_radius=planner.costmap_inflation_radius,
+            cost_scaling=planner.costmap_cost_scaling,
+        )
+        self.global_planner = GlobalPlanner(self.costmap, self.goal)
+        self.egocircle = EgoCircle(planner.egocircle_bins, max_range=self.range_max)
+        self.local_planner = LocalPlanner(planner, robot, params)
+        self.params = params
+        self.plan: Plan | None = None
+        self.replans = 0
+        self.timers = NavTimers()
+        self._last_plan_t = -np.inf
+        self._force_replan = True
+
+    def set_params(self, params: Params) -> None:
+        """Apply new parameters; they take effect at the next cycle."""
+        self.params = params
+        self.local_planner.set_params(params)
+
+    @property
+    def path(self) -> np.ndarray | None:
+        return None if self.plan is None else self.plan.path
+
+    def step(self, t: float, pose, velocity, ranges, angles) -> NavStep:
+        pose = np.asarray(pose, dtype=float)
+        self._pose = pose
+        tm = self.timers.total
+        c0 = time.perf_counter()
+        changed = self.costmap.update(pose, ranges, angles, self.range_max)
+        c1 = time.perf_counter()
+        self.egocircle.update(pose, ranges, angles, self.range_max)
+        c2 = time.perf_counter()
+        tm["costmap"] += c1 - c0
+        tm["egocircle"] += c2 - c1
+
+        reason = self._replan_reason(t, changed)
+        if reason:
+            g0 = time.perf_counter()
+            self.plan = self.global_planner.plan(pose[:2])
+            dt = time.perf_counter() - g0
+            tm["global_planner"] += dt
+            self.timers.replans.append(dt)
+            self.replans += 1
+            self._last_plan_t = t
+            self._force_replan = False
+            if self.plan is None:
+                reason = "no_path"
+
+        l0 = time.perf_counter()
+        local = self.local_planner.plan(t, pose, velocity, self.egocircle, self.path, self.goal)
+        tm["local_planner"] += time.perf_counter() - l0
+        if not local.feasible:
+            # A special event for the global planner: replan at the next cycle.
+            self._force_replan = True
+        return NavStep(local.v, local.w, local, bool(reason), reason)
+
+    def _replan_reason(self, t: float, map_changed: bool) -> str:
+        if self._force_replan or self.plan is None:
+            return "infeasible" if self.plan is not None else "period"
+        if t - self._last_plan_t >= 1.0 / self.params.planner_frequency - 1e-9:
+            return "period"
+        if map_changed and self.costmap.is_blocked(self._path_ahead()):
+            return "blocked"
+        return ""
+
+    def _path_ahead(self) -> np.ndarray:
+        """The current path from the point nearest the robot on, minus the robot's own
+        footprint (the robot may stand in an inflated cell it is leaving)."""
+        path = self.plan.path
+        d = np.hypot(*(path - self._pose[:2]).T)
+        i = int(np.argmin(d))
+        ahead = path[i:]
+        return ahead[np.hypot(*(ahead - self._pose[:2]).T) > 2.0 * self.robot.radius]

@@ -1,0 +1,299 @@
+"""Random obstacles: validation of the obstacle spec, density regions, placement.
+
+Placement is rejection sampling with a bounded number of tries. Candidates are
+drawn only where the obstacle's footprint cannot touch a wall (cells of a
+0.05 m sampling grid that clear every wall expanded by the footprint's half
+size, a conservative test), so the tries are spent on the spacing rule:
+centre-to-centre distance >= rho. With nonuniform placement every density
+region has its own rho; two obstacles must be at least min(rho_a, rho_b) apart,
+which is each region's rho for pairs inside one region. Obstacles also keep
+`clearance` plus their own radius away from the start and goal.
+
+Candidates are processed in fixed-size batches in draw order, accepting a
+candidate iff it clears every obstacle accepted before it: the result is the
+sequential rejection sampler's, bit for bit, for a given generator state.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from navtuner_cli.errors import NavTunerError
+from navtuner_cli.spec import ObstacleSpec
+from navtuner_cli.worlds import raster
+from navtuner_cli.worlds.base import OBSTACLE_TYPES, RHO_VALUES, Obstacle
+
+PLACEMENTS = ("uniform", "nonuniform")
+SAMPLING_RESOLUTION = 0.05  # [m] grid of candidate centres
+_BATCH = 256
+
+
+def validate_obstacles(spec: ObstacleSpec) -> None:
+    """Refuse obstacle settings outside the study's ranges (one-line NavTunerError)."""
+    if spec.placement not in PLACEMENTS:
+        raise NavTunerError(
+            f"obstacles.placement must be one of {', '.join(PLACEMENTS)}, got {spec.placement!r}"
+        )
+    if not any(np.isclose(spec.rho, r) for r in RHO_VALUES):
+        raise NavTunerError(
+            f"obstacles.rho must be one of {', '.join(str(r) for r in RHO_VALUES)}, got {spec.rho}"
+        )
+    if spec.count is not None and int(spec.count) < 0:
+        raise NavTunerError(f"obstacles.count must be >= 0, got {spec.count}")
+    if not 0.0 <= float(spec.fraction) <= 1.0:
+        raise NavTunerError(f"obstacles.fraction must be in [0, 1], got {spec.fraction}")
+    types = list(spec.types)
+    if not types:
+        raise NavTunerError("obstacles.types must name at least one obstacle type")
+    for t in types:
+        if t not in OBSTACLE_TYPES:
+            raise NavTunerError(f"unknown obstacle type {t!r} (known: {', '.join(OBSTACLE_TYPES)})")
+    if int(spec.regions) < 1:
+        raise NavTunerError(f"obstacles.regions must be >= 1, got {spec.regions}")
+    if int(spec.max_tries) < 1:
+        raise NavTunerError(f"obstacles.max_tries must be >= 1, got {spec.max_tries}")
+    if float(spec.clearance) < 0:
+        raise NavTunerError(f"obstacles.clearance must be >= 0, got {spec.clearance}")
+
+
+def requested_count(spec: ObstacleSpec, max_obstacles: int) -> int:
+    if spec.count is not None:
+        return int(spec.count)
+    return int(round(float(spec.fraction) * int(max_obstacles)))
+
+
+def canonical_rho(rho: float) -> float:
+    return min(RHO_VALUES, key=lambda r: abs(r - rho))
+
+
+def draw_region_rhos(spec: ObstacleSpec, rng: np.random.Generator) -> np.ndarray:
+    """(regions, regions) rho per density region: one value (uniform) or drawn
+    per region from the study's set (nonuniform)."""
+    n = int(spec.regions)
+    if spec.placement == "uniform":
+        return np.full((n, n), canonical_rho(float(spec.rho)))
+    return np.asarray(RHO_VALUES)[rng.integers(0, len(RHO_VALUES), size=(n, n))]
+
+
+def region_index(x, y, area, shape) -> np.ndarray:
+    """Flat region index (row-major, rows = y) of points; -1 outside `area`."""
+    ny, nx = shape
+    x = np.asarray(x, dtype=float)
+    y = np.asarray(y, dtype=float)
+    fx = (x - area[0]) / (area[2] - area[0])
+    fy = (y - area[1]) / (area[3] - area[1])
+    ix = np.clip(np.floor(fx * nx).astype(np.int64), 0, nx - 1)
+    iy = np.clip(np.floor(fy * ny).astype(np.int64), 0, ny - 1)
+    inside = (fx >= 0) & (fx <= 1) & (fy >= 0) & (fy <= 1)
+    return np.where(inside, iy * nx + ix, -1)
+
+
+@dataclass
+class PlacementResult:
+    obstacles: list[Obstacle]
+    per_region: np.ndarray  # (regions, regions) placed count
+    quota: np.ndarray  # (regions, regions) requested count
+
+
+def _apportion(n: int, weights: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """Largest-remainder split of n over weights; ties broken at random."""
+    w = np.asarray(weights, dtype=float).ravel()
+    out = np.zeros(w.shape, dtype=np.int64)
+    if n <= 0 or w.sum() <= 0:
+        return out
+    share = n * w / w.sum()
+    out[:] = np.floor(share + 1e-9).astype(np.int64)
+    rest = n - int(out.sum())
+    if rest > 0:
+        order = rng.permutation(len(w))
+        frac = (share - out)[order]
+        top = order[np.argsort(-frac, kind="stable")[:rest]]
+        out[top] += 1
+    return out
+
+
+class _Sampler:
+    """Allowed candidate cells per obstacle type, and the spacing bookkeeping."""
+
+    def __init__(self, spec, bounds, walls, zones, area, rho_regions, keep_out):
+        self.spec = spec
+        self.types = list(spec.types)
+        self.area = area
+        self.rho_regions = rho_regions
+        self.keep_out = np.asarray(keep_out, dtype=float).reshape(-1, 2)
+        self.grid = raster.empty_grid(bounds, SAMPLING_RESOLUTION)
+        zone_cells = raster.rects_mask(zones, self.grid, rule="inside")
+        self.zone_cells = zone_cells
+        self.cells = []  # per type: flat indices of allowed cells
+        self.cell_region = []  # per type: region of each allowed cell centre
+        ny, nx = self.grid.data.shape
+        # Regions are axis-aligned: index columns and rows separately.
+        cx, _ = self.grid.cell_to_world(0, np.arange(nx))
+        _, cy = self.grid.cell_to_world(np.arange(ny), 0)
+        rx = region_index(cx, np.full(nx, area[1]), area, (1, rho_regions.shape[1]))
+        ry = region_index(np.full(ny, area[0]), cy, area, (rho_regions.shape[0], 1))
+        self.region_of_cell = np.where(
+            (ry[:, None] >= 0) & (rx[None, :] >= 0),
+            ry[:, None] * rho_regions.shape[1] + rx[None, :],
+            -1,
+        ).ravel()
+        walls = np.asarray(walls, dtype=float).reshape(-1, 4)
+        for t in self.types:
+            half = 0.5 * OBSTACLE_TYPES[t][1]
+            grown = walls + np.array([-half, -half, half, half])
+            blocked = raster.rects_mask(grown, self.grid, rule="overlap")
+            allowed = np.flatnonzero((zone_cells & ~blocked).ravel())
+            self.cells.append(allowed)
+            self.cell_region.append(self.region_of_cell[allowed])
+        cap = 64
+        self.px = np.empty(cap)
+        self.py = np.empty(cap)
+        self.prho = np.empty(cap)
+        self.ptype = np.empty(cap, dtype=np.int64)
+        self.n = 0
+
+    def region_weights(self) -> np.ndarray:
+        counts = np.bincount(
+            self.region_of_cell[self.zone_cells.ravel() & (self.region_of_cell >= 0)],
+            minlength=self.rho_regions.size,
+        )
+        return counts.reshape(self.rho_regions.shape)
+
+    def _append(self, x, y, rho, t) -> None:
+        if self.n == len(self.px):
+            grow = len(self.px)
+            self.px = np.concatenate([self.px, np.empty(grow)])
+            self.py = np.concatenate([self.py, np.empty(grow)])
+            self.prho = np.concatenate([self.prho, np.empty(grow)])
+            self.ptype = np.concatenate([self.ptype, np.empty(grow, dtype=np.int64)])
+        self.px[self.n], self.py[self.n], self.prho[self.n], self.ptype[self.n] = x, y, rho, t
+        self.n += 1
+
+    def fill(self, region: int, quota: int, rng: np.random.Generator) -> int:
+        """Place up to `quota` obstacles in `region` (-1: anywhere); returns the count."""
+        placed, tries = 0, 0
+        budget = int(self.spec.max_tries)
+        pools = []
+        for k in range(len(self.types)):
+            cells = self.cells[k] if region < 0 else self.cells[k][self.cell_region[k] == region]
+            pools.append(cells)
+        usable = [k for k, p in enumerate(pools) if len(p)]
+        if not usable or quota <= 0:
+            return 0
+        res = self.grid.resolution
+        nx = self.grid.data.shape[1]
+        sizes = np.array([OBSTACLE_TYPES[t][1] for t in self.types])
+        radii = np.array(
+            [
+                0.5 * s * (np.sqrt(2.0) if OBSTACLE_TYPES[t][0] == "box" else 1.0)
+                for t, s in zip(self.types, sizes, strict=True)
+            ]
+        )
+        flat_rho = self.rho_regions.ravel()
+        clear = float(self.spec.clearance)
+        # Only obstacles within reach of the region can reject its candidates.
+        if region < 0:
+            near = np.arange(self.n)
+        else:
+            ny_r, nx_r = self.rho_regions.shape
+            ax0, ay0, ax1, ay1 = self.area
+            wx, wy = (ax1 - ax0) / nx_r, (ay1 - ay0) / ny_r
+            rx0 = ax0 + (region % nx_r) * wx
+            ry0 = ay0 + (region // nx_r) * wy
+            reach = float(flat_rho.max()) + res
+            px, py = self.px[: self.n], self.py[: self.n]
+            near = np.flatnonzero(
+                (px > rx0 - reach) & (px < rx0 + wx + reach)
+                & (py > ry0 - reach) & (py < ry0 + wy + reach)
+            )  # fmt: skip
+        nx_, ny_, nrho = self.px[near], self.py[near], self.prho[near]
+        while placed < quota and tries < budget:
+            b = min(_BATCH, budget - tries)
+            tries += b
+            if len(usable) == 1:
+                t = np.full(b, usable[0], dtype=np.int64)
+            else:
+                t = np.asarray(usable)[rng.integers(0, len(usable), size=b)]
+            cell = np.empty(b, dtype=np.int64)
+            for k in usable:
+                sel = t == k
+                cell[sel] = pools[k][rng.integers(0, len(pools[k]), size=int(sel.sum()))]
+            off = rng.random((b, 2))
+            x = self.grid.origin[0] + (cell % nx + off[:, 0]) * res
+            y = self.grid.origin[1] + (cell // nx + off[:, 1]) * res
+            reg = region_index(x, y, self.area, self.rho_regions.shape)
+            ok = reg >= 0 if region < 0 else reg == region
+            rho = np.where(reg >= 0, flat_rho[np.maximum(reg, 0)], np.inf)
+            if len(self.keep_out):
+                d = np.hypot(
+                    x[:, None] - self.keep_out[None, :, 0], y[:, None] - self.keep_out[None, :, 1]
+                )
+                ok &= (d >= clear + radii[t][:, None]).all(axis=1)
+            if len(nx_):
+                d = np.hypot(x[:, None] - nx_[None, :], y[:, None] - ny_[None, :])
+                ok &= (d >= np.minimum(rho[:, None], nrho[None, :])).all(axis=1)
+            cand = np.flatnonzero(ok)
+            if len(cand) == 0:
+                continue
+            cx, cy, cr = x[cand], y[cand], rho[cand]
+            dd = np.hypot(cx[:, None] - cx[None, :], cy[:, None] - cy[None, :])
+            conflict = dd < np.minimum(cr[:, None], cr[None, :])
+            taken: list[int] = []
+            for i in range(len(cand)):
+                if taken and conflict[i, taken].any():
+                    continue
+                taken.append(i)
+                self._append(cx[i], cy[i], cr[i], t[cand[i]])
+                placed += 1
+                if placed >= quota:
+                    break
+            nx_ = np.concatenate([nx_, cx[taken]])
+            ny_ = np.concatenate([ny_, cy[taken]])
+            nrho = np.concatenate([nrho, cr[taken]])
+        return placed
+
+    def obstacles(self) -> list[Obstacle]:
+        return [
+            Obstacle(
+                type=self.types[int(k)],
+                x=float(x),
+                y=float(y),
+                size=float(OBSTACLE_TYPES[self.types[int(k)]][1]),
+            )
+            for x, y, k in zip(
+                self.px[: self.n], self.py[: self.n], self.ptype[: self.n], strict=True
+            )
+        ]
+
+
+def place_obstacles(
+    spec: ObstacleSpec,
+    requested: int,
+    bounds,
+    walls: np.ndarray,
+    zones: np.ndarray,
+    area,
+    rho_regions: np.ndarray,
+    keep_out,
+    rng: np.random.Generator,
+) -> PlacementResult:
+    """Place up to `requested` obstacles; fewer when they do not fit in the budget."""
+    sampler = _Sampler(spec, bounds, walls, zones, area, rho_regions, keep_out)
+    shape = rho_regions.shape
+    per_region = np.zeros(shape, dtype=np.int64)
+    if spec.placement == "uniform":
+        quota = _apportion(requested, sampler.region_weights(), rng).reshape(shape)
+        if requested > 0:
+            sampler.fill(-1, requested, rng)
+            ox, oy = sampler.px[: sampler.n], sampler.py[: sampler.n]
+            idx = region_index(ox, oy, area, shape)
+            per_region = np.bincount(idx[idx >= 0], minlength=rho_regions.size).reshape(shape)
+    else:
+        # REFERENCE: round(n / 25) per region; a largest-remainder split by the
+        # zone area of each region keeps the total at exactly n.
+        quota = _apportion(requested, sampler.region_weights(), rng).reshape(shape)
+        for r in range(rho_regions.size):
+            per_region.flat[r] = sampler.fill(r, int(quota.flat[r]), rng)
+    return PlacementResult(obstacles=sampler.obstacles(), per_region=per_region, quota=quota)

@@ -1,0 +1,119 @@
+"""report.build: every expected file on a full synthetic set, notes where data is missing."""
+
+from __future__ import annotations
+
+import pytest
+from conftest import (
+    eval_episodes,
+    eval_errors,
+    layout_episodes,
+    sweep_episodes,
+    train_log,
+    write_run,
+)
+
+import analysis
+from analysis import bestvalues, report
+from navtuner_cli.errors import NavTunerError
+
+FULL_FIGURES = [
+    "fig4_best_values",
+    "fig5_success_rate",
+    "fig6_path_length",
+    "fig7_time",
+    "fig8_navtuner",
+    "dqn_training",
+]
+FULL_TABLES = [
+    "table1_sensitivity",
+    "table1_sensitivity_long",
+    "table2_layouts",
+    "table2_layouts_long",
+    "fig4_best_values",
+    "fig4_candidates",
+    "fig5_success_rates",
+    "fig5_delta_sr",
+    "summary",
+    "fig6_common",
+    "fig8_navtuner",
+    "dqn_training",
+    "episode_counts",
+    "errors",
+]
+
+
+@pytest.fixture(scope="module")
+def full(tmp_path_factory):
+    root = tmp_path_factory.mktemp("full")
+    ev = write_run(root / "eval", eval_episodes(), eval_errors())
+    lay = write_run(root / "layout", layout_episodes())
+    sw = write_run(root / "sweep", sweep_episodes())
+    bestvalues.write(sw / "best_values.json", bestvalues.build(analysis.load(sw)))
+    train_log(ev / "models" / "dqn_7d" / "train_log.csv")
+    rep = report.build([ev, lay, sw], formats=("png", "pdf"))
+    return rep, ev
+
+
+def test_full_report_writes_every_file(full):
+    rep, ev = full
+    assert rep.out == ev / "report"
+    names = {p.name for p in rep.out.iterdir()}
+    for stem in FULL_FIGURES:
+        assert {f"{stem}.png", f"{stem}.pdf"} <= names, stem
+        assert (rep.out / f"{stem}.png").stat().st_size > 5000
+        assert (rep.out / f"{stem}.pdf").read_bytes().startswith(b"%PDF")
+    for stem in FULL_TABLES:
+        assert {f"{stem}.csv", f"{stem}.md"} <= names, stem
+    assert {"index.md", "index.html"} <= names
+    assert rep.notes == []
+    assert rep.episodes == 73 + 8 + 40 and rep.errors == 1
+    assert {p.name for p in rep.files} == names
+
+
+def test_index_embeds_figures_numbers_and_metadata(full):
+    rep, _ = full
+    md = (rep.out / "index.md").read_text()
+    html = (rep.out / "index.html").read_text()
+    for stem in FULL_FIGURES:
+        assert f"({stem}.png)" in md
+        assert f'<img src="{stem}.png"' in html
+    # Table I row rho 0.75; fixed's mean SR over the scenes maze layout 0 (66.7 %),
+    # maze layout 1 (50 %) and sector (58.3 %) is 58.3 %, its mean dSR (75 + 25) / 2
+    assert "| 0.75 | 50.00 | 18.00 | 25.00 | 4.00 |" in md
+    assert "| DV (egoTEB) | 3 | 58.3 | 50.0 |" in md
+    assert "v0.1.0-test" in md and "seeds: 4" in md  # code version and config
+    assert "RuntimeError: planner diverged" in md and "Error episodes: 1" in md
+    assert "<table>" in html and "planner diverged" in html
+
+
+def test_missing_data_gives_notes_not_crashes(eval_run, tmp_path):
+    rep = report.build(eval_run, out=tmp_path / "out")
+    names = {p.name for p in rep.out.iterdir()}
+    assert "fig5_success_rate.png" in names and "fig8_navtuner.png" in names
+    assert "fig4_best_values.png" not in names and "table1_sensitivity.csv" not in names
+    assert not any(n.endswith(".pdf") for n in names)
+    text = " ".join(rep.notes)
+    for what in ("Table I", "Table II", "Fig. 4", "DQN training"):
+        assert what in text
+    md = (rep.out / "index.md").read_text()
+    assert "## Not drawn / notes" in md and "Fig. 4: not drawn" in md
+
+
+def test_sweep_only_report(sweep_run, tmp_path):
+    rep = report.build(sweep_run, out=tmp_path / "o")
+    names = {p.name for p in rep.out.iterdir()}
+    # Fig. 4 from the sweep itself when no best_values.json exists
+    assert "fig4_best_values.png" in names and "table1_sensitivity.md" in names
+    assert any("no evaluation episodes" in n for n in rep.notes)
+
+
+def test_corrupt_best_values_is_noted(sweep_run, tmp_path):
+    (sweep_run / "best_values.json").write_text("{")
+    rep = report.build(sweep_run, out=tmp_path / "o")
+    assert any("unreadable best-values" in n for n in rep.notes)
+    assert (rep.out / "fig4_best_values.png").exists()  # falls back to the sweep data
+
+
+def test_bad_format(eval_run):
+    with pytest.raises(NavTunerError, match="unknown figure format"):
+        report.build(eval_run, formats=("png", "gif"))

@@ -1,0 +1,73 @@
+"""Crash safety: kill -9 of a running sweep loses only episodes in flight; a rerun completes it."""
+
+from __future__ import annotations
+
+import os
+import signal
+import sqlite3
+import subprocess
+import time
+
+from sweep_episodes import quick
+from sweep_helpers import cli_cmd, ledger_rows, worker_env
+
+from navtuner_cli.experiment.ledger import Ledger
+from navtuner_cli.experiment.sweep import run_sweep
+from navtuner_cli.spec import EpisodeSpec
+
+N = 60
+
+
+def _count(path) -> int:
+    try:
+        db = sqlite3.connect(f"file:{path}?mode=ro", uri=True, timeout=1.0)
+        try:
+            return db.execute("SELECT count(*) FROM episodes").fetchone()[0]
+        finally:
+            db.close()
+    except sqlite3.Error:
+        return 0
+
+
+def test_resume_after_kill_9(runs):
+    overrides = [
+        f"paths.runs_dir={runs}",
+        "sweep.name=killed",
+        "sweep.episode_fn=sweep_episodes:slow",
+        f"sweep.seeds={N}",
+        "executor.n_jobs=2",
+    ]
+    proc = subprocess.Popen(
+        cli_cmd("sweep", "--quiet", *overrides),
+        env=worker_env(),
+        start_new_session=True,  # its own process group: the kill reaches the loky workers too
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    ledger = runs / "killed" / "ledger.sqlite"
+    deadline = time.monotonic() + 60
+    try:
+        while _count(ledger) < 8 and time.monotonic() < deadline and proc.poll() is None:
+            time.sleep(0.02)
+    finally:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait()
+    before = _count(ledger)
+    assert 8 <= before < N, f"kill came too late or too early ({before} of {N} recorded)"
+
+    db = sqlite3.connect(str(ledger))
+    assert db.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
+    db.close()
+
+    report = run_sweep(overrides, quiet=True)
+    assert (report.skipped, report.ran, report.errors) == (before, N - before, 0)
+    rows = ledger_rows(runs / "killed")
+    assert len(rows) == N == len({k for k, _ in rows})
+    # Every record, including those written just before the kill, is whole and correct.
+    with Ledger(runs / "killed", create=False) as led:
+        for rec in led.records():
+            expected = quick(EpisodeSpec.from_dict(rec["spec"])).to_dict()
+            got = dict(rec["result"])
+            got.pop("wall_time")
+            expected.pop("wall_time")
+            assert got == expected

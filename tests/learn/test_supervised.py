@@ -1,0 +1,117 @@
+"""Supervised tuners on arrays: learn a separable mapping, snap to bins, log, save."""
+
+import numpy as np
+import pytest
+import torch
+
+from navtuner_cli import params as P
+from navtuner_cli.errors import NavTunerError
+from navtuner_cli.learn.models import build_inputs
+from navtuner_cli.learn.supervised import SupervisedModel, labels_to_targets, train_supervised
+
+NAMES = P.SPACE_2D
+RHOS = (0.75, 1.0, 1.25, 1.5)
+BEST = {0.75: (1.5, 1.0), 1.0: (2.5, 0.5), 1.25: (3.5, 0.25), 1.5: (4.0, 0.25)}
+
+
+def synthetic(n=480, n_obs=32, seed=0):
+    """Egocircle-like samples: density class k has near obstacles in sector k of
+    4 (linearly separable, and every label is linear in the sector means), the
+    labels are the best values of that class's rho; applied parameters random."""
+    rng = np.random.default_rng(seed)
+    k = rng.integers(0, len(RHOS), size=n)
+    obs = 0.8 + rng.normal(0.0, 0.02, (n, n_obs))
+    width = n_obs // len(RHOS)
+    for j in range(len(RHOS)):
+        rows = k == j
+        obs[rows, j * width : (j + 1) * width] -= 0.6
+    applied = np.stack([rng.integers(0, 10, n), rng.integers(0, 5, n)], axis=1)
+    X = build_inputs(np.clip(obs, 0, 1), applied, NAMES)
+    y = np.array([BEST[RHOS[j]] for j in k])
+    return X, y
+
+
+@pytest.mark.parametrize("arch", ["linear", "mlp", "cnn"])
+@pytest.mark.parametrize("task", ["classifier", "regressor"])
+def test_learns_a_separable_mapping(arch, task):
+    X, y = synthetic()
+    log = []
+    model, metrics = train_supervised(
+        X,
+        y,
+        NAMES,
+        arch,
+        task,
+        epochs=40,
+        lr=1e-2,
+        batch_size=64,
+        val_fraction=0.25,
+        seed=0,
+        log=log.append,
+        hidden=[32, 16],
+    )
+    final = metrics["final"]
+    assert final["val/accuracy/max_depth"] >= 0.95
+    assert final["val/accuracy/planner_frequency"] >= 0.95
+    assert metrics["n_val"] == 120 and metrics["n_train"] == 360
+    assert len(log) == 40 and log[-1] == final
+    assert log[-1]["losses/train"] < log[0]["losses/train"]
+    # Fresh samples: every prediction is a bin, and the right one.
+    Xt, yt = synthetic(n=100, seed=1)
+    pred = model.predict_values(Xt)
+    got = np.array([[p["max_depth"], p["planner_frequency"]] for p in pred])
+    assert np.mean(np.all(got == yt, axis=1)) >= 0.95
+
+
+def test_regressor_snaps_to_the_nearest_bin():
+    X, y = synthetic(n=40)
+    model, _ = train_supervised(X, y, NAMES, "linear", "regressor", epochs=1, val_fraction=0.0)
+    # Normalised outputs: d_LA 0.52 -> 1 + 0.52 * 4.5 = 3.34 m -> bin 3.5 (index 5);
+    # f_GP 0.3 -> 1/16 + 0.3 * 15/16 = 0.344 Hz -> bin 0.25 (index 2);
+    # out-of-span outputs clamp to the end bins.
+    outputs = [torch.tensor([[0.52], [-0.4]]), torch.tensor([[0.3], [1.7]])]
+    assert model.indices_from_outputs(outputs).tolist() == [[5, 2], [0, 4]]
+    idx = model.predict_indices(X)
+    assert idx.dtype == np.int64
+    assert np.all((idx[:, 0] >= 0) & (idx[:, 0] < 10) & (idx[:, 1] >= 0) & (idx[:, 1] < 5))
+
+
+def test_labels():
+    y = np.array([[1.5, 1.0], [4.0, 0.25]])
+    assert labels_to_targets(y, NAMES, "classifier").tolist() == [[1, 4], [6, 2]]
+    np.testing.assert_allclose(
+        labels_to_targets(y, NAMES, "regressor"), [[0.5 / 4.5, 1.0], [3.0 / 4.5, 0.2]], rtol=1e-6
+    )
+    with pytest.raises(NavTunerError, match="not one of its bins"):
+        labels_to_targets(np.array([[1.7, 1.0]]), NAMES, "classifier")
+    with pytest.raises(NavTunerError, match="labels must be"):
+        labels_to_targets(np.array([1.5, 1.0]), NAMES, "classifier")
+
+
+def test_validation_split_is_seeded():
+    X, y = synthetic(n=60)
+    _, a = train_supervised(X, y, NAMES, "linear", "classifier", epochs=2, seed=4)
+    _, b = train_supervised(X, y, NAMES, "linear", "classifier", epochs=2, seed=4)
+    assert a["history"] == b["history"]
+
+
+def test_bad_inputs():
+    X, y = synthetic(n=20)
+    with pytest.raises(NavTunerError, match="20 inputs but 19 labels"):
+        train_supervised(X, y[:19], NAMES, "linear", "classifier", epochs=1)
+    with pytest.raises(NavTunerError, match="unknown supervised task"):
+        train_supervised(X, y, NAMES, "linear", "ranker", epochs=1)
+    with pytest.raises(NavTunerError, match="tuner.arch"):
+        train_supervised(X, y, NAMES, "rnn", "classifier", epochs=1)
+
+
+def test_save_and_load(tmp_path):
+    X, y = synthetic(n=80)
+    model, _ = train_supervised(X, y, NAMES, "cnn", "classifier", epochs=3, hidden=[8])
+    path = model.save(tmp_path / "model.pt", space="2d", observation="egocircle")
+    loaded = SupervisedModel.load(path, {"space": "2d", "arch": "cnn"})
+    np.testing.assert_array_equal(loaded.predict_indices(X), model.predict_indices(X))
+    assert loaded.meta["n_train"] == model.meta["n_train"]
+    assert "val/accuracy/max_depth" in loaded.meta["metrics"]
+    with pytest.raises(NavTunerError, match="arch='cnn'"):
+        SupervisedModel.load(path, {"arch": "mlp"})
