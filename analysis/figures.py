@@ -72,9 +72,10 @@ def best_values(table: dict):
             best = np.asarray(table["parameters"][name]["best"], dtype=float)
             ax.plot(rhos, best, marker="o", color=style.tuner_color("oracle"), linestyle="-")
             bins = np.asarray(P.BINS[name], dtype=float)
-            if name == "planner_frequency":
+            if bins.min() > 0 and bins.max() / bins.min() >= 8:  # geometric bins: log axis
                 ax.set_yscale("log", base=2)
-                ax.set_yticks(bins, [_frac(b) for b in bins])
+                fmt = _frac if name == "planner_frequency" else "{:g}".format
+                ax.set_yticks(bins, [fmt(b) for b in bins])
                 ax.minorticks_off()
             else:
                 lo, hi = bins.min(), bins.max()
@@ -97,9 +98,11 @@ def best_values(table: dict):
 
 
 def _frac(v: float) -> str:
-    if v >= 1:
-        return f"{v:g}"
-    return f"1/{round(1 / v):d}"
+    """Bin tick label: 1/16 for unit fractions (f_GP bins), else the value."""
+    inv = 1.0 / v
+    if v < 1 and abs(inv - round(inv)) < 1e-9:
+        return f"1/{round(inv):d}"
+    return f"{v:g}"
 
 
 # --- Fig. 5 -----------------------------------------------------------------------------------
@@ -254,7 +257,7 @@ def common_table(ev: pd.DataFrame) -> pd.DataFrame:
     g = common.groupby(["scene", "fraction", "tuner"])
     out = g[["path_length", "time"]].mean()
     out.insert(0, "n", g.size())
-    return out.reset_index()
+    return tables.ordered(out.reset_index())
 
 
 # --- Fig. 8 -----------------------------------------------------------------------------------

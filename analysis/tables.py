@@ -105,6 +105,7 @@ def layout_success(ev: pd.DataFrame, world: str = "maze", fraction: float | None
     long = metrics.cell_stats(d, ["walls", "tuner"])
     long["sr (%)"] = 100.0 * long["sr"]
     long["fraction"] = fraction
+    long = ordered(long)
     order = style.tuner_order(long["tuner"])
     wide = long.pivot(index="walls", columns="tuner", values="sr (%)")
     wide = wide.reindex(index=["same", "different"], columns=order)
@@ -128,7 +129,7 @@ def success_table(ev: pd.DataFrame) -> pd.DataFrame:
     stats = stats.drop(columns="obstacles_placed", errors="ignore").merge(
         levels, on=["scene", "fraction"], how="left"
     )
-    return stats
+    return ordered(stats)
 
 
 def delta_table(stats: pd.DataFrame) -> pd.DataFrame:
@@ -136,7 +137,7 @@ def delta_table(stats: pd.DataFrame) -> pd.DataFrame:
     d = metrics.delta_sr(stats, by=("scene", "tuner"), over="fraction")
     for c in ("sr_max", "sr_min", "sr_mean", "dsr"):
         d[c] = 100.0 * d[c]
-    return d.rename(
+    return ordered(d).rename(
         columns={
             "sr_max": "SR max (%)",
             "sr_min": "SR min (%)",
@@ -161,13 +162,31 @@ def summary(delta: pd.DataFrame) -> pd.DataFrame:
     return out.reset_index()
 
 
+def variant(df: pd.DataFrame) -> pd.Series:
+    """The parameters a row sets off their defaults, as 'd_LA=1.5, f_GP=0.25' ('' for DV)."""
+    parts = pd.Series("", index=df.index, dtype=object)
+    for name in P.NAMES:
+        col = f"param.{name}"
+        if col not in df:
+            continue
+        v = df[col].astype(float)
+        off = ~np.isclose(v, float(getattr(P.DEFAULTS, name))) & v.notna()
+        text = P.SYMBOLS[name] + "=" + v.map(lambda x: f"{x:g}")
+        parts = parts.where(~off, parts + np.where(parts == "", "", ", ") + text)
+    return parts
+
+
 def episode_counts(df: pd.DataFrame) -> pd.DataFrame:
-    """Episodes per cell (run, world, layout, obstacle level, tuner): finished and errors."""
-    keys = ["run", "world", "layout", "fraction", "tuner"]
-    d = df.assign(done=(df["status"] == "done").astype(int), errors=(df["status"] == "error"))
-    d["errors"] = d["errors"].astype(int)
+    """Episodes per cell (run, world, layout, level, rho, parameter variant, tuner):
+    finished and error episodes."""
+    keys = ["run", "world", "layout", "fraction", "rho", "variant", "tuner"]
+    d = df.assign(
+        done=(df["status"] == "done").astype(int),
+        errors=(df["status"] == "error").astype(int),
+        variant=variant(df).replace("", "DV"),
+    )
     out = d.groupby(keys, dropna=False)[["done", "errors"]].sum().reset_index()
-    return out
+    return ordered(out)
 
 
 def error_table(df: pd.DataFrame) -> pd.DataFrame:
@@ -183,6 +202,35 @@ def error_table(df: pd.DataFrame) -> pd.DataFrame:
     out = e[cols].copy()
     out["error"] = e["error"].map(last_line)
     return out.reset_index(drop=True)
+
+
+def _rank_by(order):
+    return lambda c: c.astype(object).map({v: i for i, v in enumerate(order(c.unique()))})
+
+
+# Sort keys in priority order; categorical ones rank by the paper's order.
+_RANKS = {
+    "walls": _rank_by(lambda _: ["same", "different"]),
+    "scene": _rank_by(metrics.scene_order),
+    "world": _rank_by(style.world_order),
+    "run": None,
+    "parameter": _rank_by(lambda _: P.NAMES),
+    "rho": None,
+    "layout": None,
+    "fraction": None,
+    "variant": None,
+    "tuner": _rank_by(style.tuner_order),
+}
+
+
+def ordered(df: pd.DataFrame) -> pd.DataFrame:
+    """Rows in the paper's order: walls same/different, scenes by world, level, tuner family."""
+    keys = [k for k in _RANKS if k in df]
+    if df.empty or not keys:
+        return df
+    rank = pd.DataFrame({k: df[k] if _RANKS[k] is None else _RANKS[k](df[k]) for k in keys})
+    order = rank.sort_values(keys, kind="stable", na_position="last").index
+    return df.loc[order].reset_index(drop=True)
 
 
 # --- rendering --------------------------------------------------------------------------------

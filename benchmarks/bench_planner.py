@@ -19,6 +19,7 @@ import math
 import time
 
 import numpy as np
+from scipy import ndimage
 
 from navtuner_cli.nav.costmap import Costmap
 from navtuner_cli.nav.global_planner import GlobalPlanner, warmup
@@ -82,7 +83,15 @@ def synthetic_world(name: str, seed: int):
     free = np.argwhere(~inflated_blocked(Grid(true, (0.0, 0.0), res), 1.0))
     for cy, cx in free[rng.choice(len(free), n_obs, replace=False)]:
         true |= (iy - cy) ** 2 + (ix - cx) ** 2 <= (r_obs / res) ** 2
-    a, b = free[rng.choice(len(free), 2, replace=False)]
+    # Start and goal in the largest free component of the inflated true map
+    # that is also free on the known map (the first plan only sees the known map).
+    free_both = ~inflated_blocked(Grid(true, (0.0, 0.0), res), ROBOT_RADIUS)
+    free_both &= ~inflated_blocked(Grid(known, (0.0, 0.0), res), ROBOT_RADIUS)
+    labels, _ = ndimage.label(free_both)
+    lab = labels[free[:, 0], free[:, 1]]
+    main = np.bincount(lab[lab > 0]).argmax()
+    pool = free[lab == main]
+    a, b = pool[rng.choice(len(pool), 2, replace=False)]
     g = Grid(known, (0.0, 0.0), res)
     sx, sy = g.cell_to_world(a[0], a[1])
     gx, gy = g.cell_to_world(b[0], b[1])

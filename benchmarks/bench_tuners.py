@@ -132,7 +132,9 @@ def main() -> None:
         return
     print(f"{'tuner':<20} {'median us':>10} {'p99 us':>10} {'mean us':>10}")
     for r in rows:
-        print(f"{r['tuner']:<20} {r['median_us']:>10.1f} {r['p99_us']:>10.1f} {r['mean_us']:>10.1f}")
+        print(
+            f"{r['tuner']:<20} {r['median_us']:>10.1f} {r['p99_us']:>10.1f} {r['mean_us']:>10.1f}"
+        )
     worst = max(r["p99_us"] for r in rows)
     print(f"worst p99: {worst:.1f} us ({'within' if worst < 1000 else 'OVER'} the 1 ms budget)")
 

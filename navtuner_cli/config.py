@@ -86,8 +86,13 @@ def register_schema() -> None:
     _registered = True
 
 
-def compose(overrides: list[str] | tuple[str, ...] = (), config_name: str = "config"):
-    """Compose the config with Hydra overrides; return a validated DictConfig."""
+def compose(
+    overrides: list[str] | tuple[str, ...] = (), config_name: str = "config", resolve: bool = True
+):
+    """Compose the config with Hydra overrides; return a validated DictConfig.
+
+    `resolve=False` keeps interpolations, for callers that change values first.
+    """
     from hydra import compose as hydra_compose
     from hydra import initialize_config_dir
     from hydra.core.global_hydra import GlobalHydra
@@ -98,7 +103,8 @@ def compose(overrides: list[str] | tuple[str, ...] = (), config_name: str = "con
     try:
         with initialize_config_dir(config_dir=str(conf_dir()), version_base="1.3"):
             cfg = hydra_compose(config_name=config_name, overrides=normalize_overrides(overrides))
-        OmegaConf.resolve(cfg)
+        if resolve:
+            OmegaConf.resolve(cfg)
     except NavTunerError:
         raise
     except Exception as exc:  # Hydra / OmegaConf errors: one line for the user

@@ -99,6 +99,9 @@ class PlannerSpec:
     hash_cell: float = 0.25  # obstacle lookup grid cell [m]
     costmap_inflation_radius: float = 0.5  # cost decays to zero at this distance [m]
     costmap_cost_scaling: float = 10.0  # exponential decay rate of the inflation cost [1/m]
+    unreachable_end_penalty: float = 5.0  # cost-to-go allowance for a band ending on an inscribed cell [m]
+    static_in_egocircle: bool = True  # map obstacles near the robot join the egocircle
+    turn_lookahead: float = 0.3  # band point that decides a turn in place [m]
 
 
 @dataclass

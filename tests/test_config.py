@@ -6,6 +6,7 @@ import pytest
 
 from navtuner_cli.config import compose, conf_dir, episode_spec, to_object
 from navtuner_cli.errors import NavTunerError
+from navtuner_cli.spec import EpisodeSpec
 
 GROUPS = sorted(p.name for p in conf_dir().iterdir() if p.is_dir() and p.name != "hydra")
 OPTIONS = [(g, p.stem) for g in GROUPS for p in sorted((conf_dir() / g).glob("*.yaml"))]
@@ -26,7 +27,8 @@ def test_option_composes(group, option):
     cfg = compose([f"{group}={option}"])
     obj = to_object(cfg)
     spec = episode_spec(obj)
-    assert spec.key() == episode_spec(compose([f"{group}={option}"])).key()
+    # Workers rebuild the spec from a plain dict; the rebuilt one is the same episode.
+    assert EpisodeSpec.from_dict(spec.to_dict()).key() == spec.key()
     if group == "experiment":
         assert cfg.sweep.name == option  # presets name their sweep after themselves
     elif group in ("world", "tuner"):

@@ -12,6 +12,9 @@ egocircle_bins: 512
 goal_tolerance: 0.1
 costmap_inflation_radius: 0.5
 costmap_cost_scaling: 10.0
+unreachable_end_penalty: 5.0
+static_in_egocircle: true
+turn_lookahead: 0.3
 # egoTEB-style local planner internals (navtuner_cli/nav/local_planner.py).
 egocircle_points_per_bin: 3
 gap_max_width: 1.5707963267948966

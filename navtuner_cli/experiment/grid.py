@@ -101,8 +101,16 @@ def group_names() -> set[str]:
     return {p.name for p in root.iterdir() if p.is_dir() and p.name != "hydra"}
 
 
-def axis_overrides(cfg, axes: dict[str, list]) -> list[tuple[str, list[str]]]:
-    """Per axis, the override strings of its values (in value order)."""
+@dataclass(frozen=True)
+class _Axis:
+    name: str
+    values: list
+    overrides: list[str]  # the Hydra override of each value
+    group: bool
+    force_add: bool = False  # a new key of a free-form dict (tuner.params)
+
+
+def _axes(cfg, axes: dict[str, list]) -> list[_Axis]:
     from omegaconf import DictConfig, OmegaConf
 
     groups = group_names()
@@ -117,28 +125,29 @@ def axis_overrides(cfg, axes: dict[str, list]) -> list[tuple[str, list[str]]]:
             for v in values:
                 if not isinstance(v, str) or not _OPTION.match(v):
                     raise NavTunerError(f"sweep.axes.{name}: {v!r} is not a {name} option name")
-            out.append((name, [f"{name}={v}" for v in values]))
+            out.append(_Axis(name, values, [f"{name}={v}" for v in values], group=True))
             continue
         parent_key, _, leaf = name.rpartition(".")
         parent = OmegaConf.select(cfg, parent_key, default=None)
-        prefix = ""
         # A free-form dict such as tuner.params takes new keys; a typed section must
-        # already have the key, so a typo is refused by Hydra with the key named.
-        if (
+        # already have the key, so a typo is refused with the key named.
+        add = (
             isinstance(parent, DictConfig)
             and OmegaConf.get_type(parent) is dict
             and leaf not in parent
-        ):
-            prefix = "+"
-        out.append((name, [f"{prefix}{name}={format_value(v)}" for v in values]))
+        )
+        ovs = [f"{'+' if add else ''}{name}={format_value(v)}" for v in values]
+        out.append(_Axis(name, values, ovs, group=False, force_add=add))
     return out
 
 
 def expand(cfg, base_overrides: Sequence[str] = ()) -> list[Cell]:
     """Every (axis combination x seed) of the sweep, each composed and validated.
 
-    `base_overrides` are the overrides `cfg` was composed from; each cell is
-    composed from them plus its own. Raises NavTunerError on an empty grid.
+    `base_overrides` are the overrides `cfg` was composed from. Hydra composes
+    each combination of the group axes once (base overrides + group overrides);
+    key axes are then set on a copy of that composition, as Hydra would apply
+    them, before interpolations are resolved. Raises NavTunerError on an empty grid.
     """
     axes = axes_of(cfg)
     seeds = seeds_of(cfg.sweep)
@@ -147,15 +156,19 @@ def expand(cfg, base_overrides: Sequence[str] = ()) -> list[Cell]:
             raise NavTunerError(f"empty grid: sweep.axes.{name} has no values")
     if not seeds:
         raise NavTunerError("empty grid: sweep.seeds gives no seeds")
-    per_axis = axis_overrides(cfg, axes)
-    names = [name for name, _ in per_axis]
+    spec_axes = _axes(cfg, axes)
     base = list(base_overrides)
+    group_cfgs: dict[tuple[str, ...], object] = {}
     cells: list[Cell] = []
     seen: dict[str, dict] = {}
-    for combo in itertools.product(*(range(len(ovs)) for _, ovs in per_axis)):
-        overrides = tuple(per_axis[i][1][j] for i, j in enumerate(combo))
-        values = {names[i]: axes[names[i]][j] for i, j in enumerate(combo)}
-        spec = episode_spec(compose(base + list(overrides))) if overrides else episode_spec(cfg)
+    for combo in itertools.product(*(range(len(a.values)) for a in spec_axes)):
+        chosen = [(a, j) for a, j in zip(spec_axes, combo, strict=True)]
+        group_ovs = tuple(a.overrides[j] for a, j in chosen if a.group)
+        if group_ovs not in group_cfgs:
+            group_cfgs[group_ovs] = compose(base + list(group_ovs), resolve=False)
+        spec = _cell_spec(group_cfgs[group_ovs], [(a, a.values[j]) for a, j in chosen if not a.group])
+        values = {a.name: a.values[j] for a, j in chosen}
+        overrides = tuple(a.overrides[j] for a, j in chosen)
         for seed in seeds:
             cell = Cell(
                 axes={**values, "seed": seed},
@@ -169,6 +182,26 @@ def expand(cfg, base_overrides: Sequence[str] = ()) -> list[Cell]:
             seen[cell.key] = cell.axes
             cells.append(cell)
     return cells
+
+
+def _cell_spec(group_cfg, key_values: list[tuple[_Axis, Any]]) -> EpisodeSpec:
+    import copy
+
+    from omegaconf import OmegaConf
+
+    from navtuner_cli.config import _one_line
+
+    cfg = copy.deepcopy(group_cfg)
+    for axis, value in key_values:
+        try:
+            OmegaConf.update(cfg, axis.name, value, merge=True, force_add=axis.force_add)
+        except Exception as exc:
+            raise NavTunerError(f"sweep.axes.{axis.name}={value!r}: {_one_line(exc)}") from None
+    try:
+        OmegaConf.resolve(cfg)
+    except Exception as exc:
+        raise NavTunerError(_one_line(exc)) from None
+    return episode_spec(cfg)
 
 
 def format_value(value: Any) -> str:

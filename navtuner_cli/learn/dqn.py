@@ -1,4 +1,4 @@
-"""Branching Double-DQN: replay buffer, epsilon schedule, agent.
+"""Branching Double-DQN: reward, replay buffer, epsilon schedule, agent, greedy policy.
 
 The agent learns one Q function per tuned parameter (branch) on a shared
 trunk (`models.BranchingQNet`). An action is one bin index per branch.
@@ -16,6 +16,7 @@ than one target averaged over branches: the branches here are different planner
 parameters whose next-state values need not agree, and averaging would let a
 badly estimated branch pull every other branch's target.
 
+`step_reward` / `terminal_reward` are the RL reward of REFERENCE section 6.
 Rewards are multiplied by `reward_scale` inside the target only (the buffer
 keeps raw rewards for logging); with terminal rewards of +-1000 this keeps Q
 values near unit scale, where the Huber loss and gradient clipping behave.
@@ -28,6 +29,7 @@ transitions back and the learner stores them with `ReplayBuffer.extend`.
 from __future__ import annotations
 
 import copy
+import dataclasses
 import json
 import math
 
@@ -40,6 +42,32 @@ from navtuner_cli.errors import NavTunerError
 from navtuner_cli.learn import checkpoint
 from navtuner_cli.learn.models import BranchingQNet, build_inputs, build_net, net_config, seeded
 from navtuner_cli.spec import DQNSpec
+
+# ------------------------------------------------------------------ reward
+# REFERENCE section 6. The paper writes the success bonus with l / l_min, which
+# would pay for detours; the authors' code (and SPL) use l_min / l, as here,
+# with l floored at l_min (as SPL does) so a path a little shorter than the
+# grid reference cannot earn more than the full bonus.
+
+SUCCESS_REWARD = 1000.0
+FAILURE_REWARD = -1000.0
+
+
+def step_reward(distance_to_reference: float) -> float:
+    """Reward of one tuner period: minus the robot's distance [m] to the
+    nearest point of the reference path."""
+    return -float(distance_to_reference)
+
+
+def terminal_reward(outcome: str, reference_length: float, travelled: float) -> float:
+    """+1000 * l_min / max(l, l_min) on success; -1000 on any failure
+    (collision, timeout, stuck)."""
+    if outcome != "success":
+        return FAILURE_REWARD
+    l_min = float(reference_length)
+    if l_min <= 0.0:
+        return SUCCESS_REWARD
+    return SUCCESS_REWARD * l_min / max(float(travelled), l_min)
 
 
 class ReplayBuffer:
@@ -162,6 +190,32 @@ def greedy_actions(net: nn.Module, x: np.ndarray) -> np.ndarray:
     with torch.no_grad():
         qs = net(torch.from_numpy(np.asarray(x, dtype=np.float32)).unsqueeze(0))
     return np.array([int(q[0].argmax()) for q in qs], dtype=np.int64)
+
+
+class GreedyPolicy:
+    """Fast greedy inference for a trained, frozen `BranchingQNet`.
+
+    argmax_a Q_b(s, a) = argmax_a A_b(s, a): V(s) and the mean advantage are the
+    same for every action of a branch. So the advantage heads are fused into one
+    matrix once, and a call is the trunk plus one matrix product, with the
+    per-branch argmax in numpy.
+    """
+
+    def __init__(self, net: BranchingQNet):
+        net.eval()
+        self.trunk = net.trunk
+        with torch.no_grad():
+            self.weight = torch.cat([h.weight for h in net.advantages]).detach().clone()
+            self.bias = torch.cat([h.bias for h in net.advantages]).detach().clone()
+        sizes = [h.out_features for h in net.advantages]
+        self.bounds = np.cumsum([0, *sizes])
+
+    def __call__(self, x: np.ndarray) -> np.ndarray:
+        with torch.no_grad():
+            z = self.trunk(torch.from_numpy(np.asarray(x, dtype=np.float32)).unsqueeze(0))
+            a = nn.functional.linear(z, self.weight, self.bias)[0].numpy()
+        b = self.bounds
+        return np.array([int(a[b[i] : b[i + 1]].argmax()) for i in range(len(b) - 1)])
 
 
 class DQNAgent:
@@ -352,7 +406,10 @@ class DQNAgent:
             self.buffer.load_state_dict(state["buffer"])
 
     def metadata(self, space: str, observation: str, **extra) -> dict:
-        return checkpoint.standard_meta(
+        """Checkpoint metadata; `extra` (e.g. the whole run's config_hash) wins
+        over the defaults computed here."""
+        cfg = dataclasses.asdict(self.cfg)
+        meta = checkpoint.standard_meta(
             kind="dqn",
             space=space,
             arch=self.net_cfg["arch"],
@@ -364,8 +421,11 @@ class DQNAgent:
             env_steps=self.env_steps,
             updates=self.updates,
             epsilon=self.epsilon(),
-            **extra,
+            dqn=cfg,
+            config_hash=checkpoint.config_hash({"dqn": cfg, "net": self.net_cfg}),
         )
+        meta.update(extra)
+        return meta
 
     def save(self, path, space: str, observation: str, include_buffer=True, **meta):
         """Checkpoint with everything needed to resume (or, without the buffer,

@@ -45,22 +45,31 @@ def obs_vector(egocircle, scan, kind: str, scan_scale: float) -> np.ndarray:
     """The observation part of a model input (float32, values in [0, 1]).
 
     `egocircle` is already normalised by `tuners.base.OBS_RANGE`; the raw scan
-    [m] is divided by `scan_scale` (the sensor's no-return value, range_max + 1),
-    and NaN readings count as no return.
+    [m] is divided by `scan_scale` (the sensor's no-return value, range_max + 1).
+    NaN readings count as no return (1).
     """
     if kind == "egocircle":
         v = np.asarray(egocircle, dtype=np.float32).reshape(-1)
-        return np.clip(np.nan_to_num(v, nan=1.0), 0.0, 1.0)
-    if kind == "scan":
+    elif kind == "scan":
         v = np.asarray(scan, dtype=np.float32).reshape(-1) / np.float32(scan_scale)
-        return np.clip(np.nan_to_num(v, nan=1.0, posinf=1.0), 0.0, 1.0)
-    raise NavTunerError(f"unknown tuner.observation {kind!r}; choose one of {list(OBSERVATIONS)}")
+    else:
+        raise NavTunerError(
+            f"unknown tuner.observation {kind!r}; choose one of {list(OBSERVATIONS)}"
+        )
+    # fmin maps NaN to the upper bound; maximum then clips below.
+    return np.maximum(np.fmin(v, np.float32(1.0)), np.float32(0.0))
+
+
+_BIN_ARRAYS = {n: np.asarray(b, dtype=float) for n, b in P.BINS.items()}
 
 
 def params_indices(params: Params, names) -> np.ndarray:
     """Bin indices of the applied parameters `names` (nearest bin: values between
     bins, e.g. a hand-set planner value, still give a valid input)."""
-    return np.array([P.nearest_bin(n, getattr(params, n)) for n in names], dtype=np.int64)
+    return np.array(
+        [int(np.abs(_BIN_ARRAYS[n] - getattr(params, n)).argmin()) for n in names],
+        dtype=np.int64,
+    )
 
 
 def params_vector(indices, names) -> np.ndarray:

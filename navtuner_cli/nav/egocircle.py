@@ -154,6 +154,7 @@ class EgoCircle:
         self._r = np.full((self.n_bins, self.points_per_bin), np.inf)
         self._cnt = np.zeros(self.n_bins, dtype=np.int64)
         self._pose: np.ndarray | None = None
+        self._static: tuple[np.ndarray, np.ndarray] | None = None
 
     @property
     def pose(self) -> np.ndarray | None:
@@ -190,18 +191,39 @@ class EgoCircle:
         )
         self._pose = pose.copy()
 
+    def set_static(self, points: np.ndarray) -> None:
+        """Points (robot frame) of the map's obstacles near the robot, merged into
+        `ranges` and `points` until the next call: the known walls (and what the
+        costmap remembers) stay visible to the local planner outside the sensor's
+        60 deg field of view. They are not stored, moved, nor part of `observation`."""
+        pts = np.ascontiguousarray(points, dtype=float).reshape(-1, 2)
+        xy = np.zeros((self.n_bins, self.points_per_bin, 2))
+        r = np.full((self.n_bins, self.points_per_bin), np.inf)
+        cnt = np.zeros(self.n_bins, dtype=np.int64)
+        _insert(pts[:, 0], pts[:, 1], self.n_bins, self.points_per_bin, self.max_range, xy, r, cnt)
+        self._static = (xy, r)
+
+    def _merged(self):
+        if self._static is None:
+            return self._xy, self._r
+        return (
+            np.concatenate([self._xy, self._static[0]], axis=1),
+            np.concatenate([self._r, self._static[1]], axis=1),
+        )
+
     def min_ranges(self) -> np.ndarray:
         """(n_bins,) nearest stored range per bin, inf where a bin is empty [m]."""
         return self._r[:, 0].copy()
 
     def ranges(self, radius: float) -> np.ndarray:
         """(n_bins,) nearest range per bin clipped at `radius` (the egocircle radius d_LA)."""
-        return np.minimum(self._r[:, 0], float(radius))
+        r = self._r[:, 0] if self._static is None else np.minimum(self._r[:, 0], self._static[1][:, 0])
+        return np.minimum(r, float(radius))
 
     def points(self, radius: float) -> np.ndarray:
         """(M, 2) stored points (robot frame) closer than `radius`."""
-        mask = self._r < float(radius)
-        return self._xy[mask]
+        xy, r = self._merged()
+        return xy[r < float(radius)]
 
     def observation(self) -> np.ndarray:
         """(n_bins,) min(range, max_range) / max_range in [0, 1]; independent of d_LA."""

@@ -216,6 +216,20 @@ class GlobalPlanner:
             i = int(wparent[i])
         return chain[::-1]
 
+    def cost_to_go(self, xy) -> np.ndarray:
+        """Lower bound of the cost [weighted m] from world points to the goal, from the
+        search field (NavFn's navigation function); inf off the map or where no plan
+        has reached yet. Consistent with the latest `plan` call."""
+        xy = np.asarray(xy, dtype=float).reshape(-1, 2)
+        cm = self.costmap
+        iy, ix = cm.grid.world_to_cell(xy[:, 0], xy[:, 1])
+        inside = cm.grid.inside(iy, ix)
+        out = np.full(len(xy), np.inf)
+        ny, nx = cm.cost.shape
+        if self._field_version >= 0:
+            out[inside] = self._field[iy[inside] * nx + ix[inside]]
+        return out
+
     def plan(self, start_xy) -> Plan | None:
         """Optimal path from `start_xy` to the goal on the current costmap, or None."""
         cm = self.costmap

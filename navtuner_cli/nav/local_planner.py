@@ -23,9 +23,11 @@ Each `plan()` cycle:
    Bands are re-seeded every cycle from their class's gap goal / the global path.
 3. Cost of a candidate = total time + `selection_obst_cost_scale` x (obstacle +
    inflation costs) + cost-to-go / max_v, where the cost-to-go from the band's
-   end is the distance to its nearest point on the global path ahead of the
-   robot plus the path length remaining from there (the distance to the goal
-   when there is no path).
+   end is the global planner's navigation function there (cost to the goal
+   around the obstacles on the costmap, so a band ending in a dead end pays for
+   it); without one, or where the end lies on an inscribed cell, the distance to
+   its nearest point on the global path ahead of the robot plus the path length
+   remaining from there (plus `unreachable_end_penalty` in the second case).
 4. Selection, as TEB's homotopy-class planner does it: the followed candidate's
    cost is multiplied by `selection_cost_hysteresis`; the global-plan class's by
    `selection_prefer_initial_plan`; the lowest cost wins, but a switch to another
@@ -138,6 +140,7 @@ class LocalPlanner:
         self._classes: list[tuple[int, np.ndarray]] = []  # (id, goal in world frame)
         self._current: int | None = None
         self._last_switch = -np.inf
+        self._turn_dir = 0
 
     # -- candidate classes ------------------------------------------------------------
     def _match_classes(self, pose: np.ndarray, gaps: list[Gap]) -> list[int]:
@@ -200,8 +203,13 @@ class LocalPlanner:
         egocircle: EgoCircle,
         global_path: np.ndarray | None,
         goal: np.ndarray,
+        cost_to_go=None,
     ) -> LocalResult:
-        """One local-planning cycle; `velocity` is the body velocity (v, w)."""
+        """One local-planning cycle; `velocity` is the body velocity (v, w).
+
+        `cost_to_go`, if given, maps world points (K, 2) to the global planner's
+        navigation function (cost to the goal around the known obstacles); it
+        replaces the along-the-path estimate for band ends where it is finite."""
         p = self._params
         sp = self.spec
         rb = self.robot
@@ -252,6 +260,11 @@ class LocalPlanner:
         )  # fmt: skip
         ends_w = _to_world(pose, bands[np.arange(C), n - 1])
         ctg = self._cost_to_go(ends_w, global_path, i_r, goal)
+        if cost_to_go is not None:
+            nav = np.asarray(cost_to_go(ends_w), dtype=float)
+            # An end on an inscribed cell has no field value: along-the-path estimate
+            # plus a detour allowance.
+            ctg = np.where(np.isfinite(nav), nav, ctg + sp.unreachable_end_penalty)
         raw = T + sp.selection_obst_cost_scale * (obst + infl) + ctg / rb.max_v
 
         # selection (TEB homotopy-class planner)
@@ -288,26 +301,51 @@ class LocalPlanner:
             result.feasible = False
             result.reason = f"infeasible: pose {hit} of the selected trajectory collides"
             return result
-        result.v, result.w = self._command(bands[best], dts[best, 0], v0)
+        w0 = float(np.asarray(velocity, dtype=float).reshape(-1)[1])
+        result.v, result.w = self._command(bands[best], int(n[best]), dts[best, 0], v0, w0)
         return result
 
-    def _command(self, band: np.ndarray, dt0: float, v0: float) -> tuple[float, float]:
+    def _command(
+        self, band: np.ndarray, n: int, dt0: float, v0: float, w0: float
+    ) -> tuple[float, float]:
         rb = self.robot
         x1, y1 = band[1]
         chord = float(np.hypot(x1, y1))
         if chord < 1e-6:
             return 0.0, 0.0
         phi = float(np.arctan2(y1, x1))
-        if abs(phi) > 0.5 * np.pi:  # pose 1 behind: turn in place
-            return 0.0, float(np.sign(phi) * rb.max_w)
+        # Heading to a point a little ahead on the band, robust to the optimiser
+        # nudging pose 1 around when an obstacle is close.
+        reach = np.hypot(band[:n, 0], band[:n, 1])
+        k = int(np.argmax(reach >= self.spec.turn_lookahead)) if np.any(reach >= self.spec.turn_lookahead) else n - 1
+        ahead = float(np.arctan2(band[k, 1], band[k, 0]))
+        if abs(ahead) > 0.5 * np.pi:  # the band leaves behind the robot: turn in place
+            # Keep the turning direction while the target stays roughly behind,
+            # so the robot does not dither around +-pi.
+            if self._turn_dir != 0 and abs(ahead) > 0.75 * np.pi:
+                direction = self._turn_dir
+            else:
+                direction = 1 if ahead > 0 else -1
+            self._turn_dir = direction
+            return 0.0, float(direction * rb.max_w)
+        self._turn_dir = 0
         arc = chord if abs(phi) < 1e-6 else chord * phi / np.sin(phi)
         v = arc / max(dt0, 1e-3)
         w = 2.0 * phi / max(dt0, 1e-3)
         # keep the curvature while meeting the limits
         scale = min(1.0, rb.max_v / max(v, 1e-9), rb.max_w / max(abs(w), 1e-9))
-        v_hi = max(v0, 0.0) + rb.acc_v / self.spec.local_rate
+        period = 1.0 / self.spec.local_rate
+        v_hi = max(v0, 0.0) + rb.acc_v * period
         if v * scale > v_hi:
             scale = v_hi / v
+        # A turn rate the robot cannot reach within one cycle would leave it on a
+        # wider arc than the band's: slow down instead, keeping the curvature.
+        w_lo, w_hi = w0 - rb.acc_w * period, w0 + rb.acc_w * period
+        ws = w * scale
+        if ws > w_hi > 0.0:
+            scale *= w_hi / ws
+        elif ws < w_lo < 0.0:
+            scale *= w_lo / ws
         return float(v * scale), float(w * scale)
 
     def _empty(self, feasible: bool, reason: str) -> LocalResult:

@@ -108,12 +108,46 @@ class Navigator:
                 reason = "no_path"
 
         l0 = time.perf_counter()
-        local = self.local_planner.plan(t, pose, velocity, self.egocircle, self.path, self.goal)
+        if self.planner_spec.static_in_egocircle:
+            self.egocircle.set_static(self._map_points(pose))
+        local = self.local_planner.plan(
+            t, pose, velocity, self.egocircle, self.path, self.goal,
+            cost_to_go=self.global_planner.cost_to_go if self.plan is not None else None,
+        )  # fmt: skip
         tm["local_planner"] += time.perf_counter() - l0
         if not local.feasible:
             # A special event for the global planner: replan at the next cycle.
             self._force_replan = True
         return NavStep(local.v, local.w, local, bool(reason), reason)
+
+    def _map_points(self, pose: np.ndarray) -> np.ndarray:
+        """Robot-frame centres of the costmap's lethal boundary cells within d_LA."""
+        cm = self.costmap
+        res = cm.resolution
+        reach = float(self.params.max_depth) + res
+        iy0, ix0 = cm.grid.world_to_cell(pose[0] - reach, pose[1] - reach)
+        iy1, ix1 = cm.grid.world_to_cell(pose[0] + reach, pose[1] + reach)
+        ny, nx = cm.lethal.shape
+        y0, x0 = max(int(iy0), 0), max(int(ix0), 0)
+        y1, x1 = min(int(iy1) + 1, ny), min(int(ix1) + 1, nx)
+        if y0 >= y1 or x0 >= x1:
+            return np.empty((0, 2))
+        win = cm.lethal[y0:y1, x0:x1]
+        # Interior cells are hidden behind their boundary: keep cells with a free 4-neighbour.
+        pad = np.pad(win, 1, constant_values=True)
+        free_s, free_n = ~pad[:-2, 1:-1], ~pad[2:, 1:-1]
+        free_w, free_e = ~pad[1:-1, :-2], ~pad[1:-1, 2:]
+        iy, ix = np.nonzero(win & (free_s | free_n | free_w | free_e))
+        x, y = cm.grid.cell_to_world(iy + y0, ix + x0)
+        # A cell centre lies up to half a cell inside the obstacle: move each point
+        # onto the cell's free faces (its corner where two faces are free), so the
+        # planner's clearances are not overestimated by half a cell.
+        half = 0.5 * res
+        x = x + half * (free_e[iy, ix].astype(float) - free_w[iy, ix])
+        y = y + half * (free_n[iy, ix].astype(float) - free_s[iy, ix])
+        dx, dy = x - pose[0], y - pose[1]
+        c, s = np.cos(pose[2]), np.sin(pose[2])
+        return np.stack([c * dx + s * dy, -s * dx + c * dy], axis=1)
 
     def _replan_reason(self, t: float, map_changed: bool) -> str:
         if self._force_replan or self.plan is None:

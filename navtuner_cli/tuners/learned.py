@@ -20,7 +20,7 @@ import torch
 from navtuner_cli import params as P
 from navtuner_cli.errors import NavTunerError
 from navtuner_cli.learn import checkpoint
-from navtuner_cli.learn.dqn import greedy_actions
+from navtuner_cli.learn.dqn import GreedyPolicy
 from navtuner_cli.learn.models import (
     BranchingQNet,
     build_inputs,
@@ -132,8 +132,9 @@ class DQNTuner(_ModelTuner):
                 f"checkpoint {self.path} does not fit its metadata: {first}"
             ) from None
         self.net.eval()
+        self.policy = GreedyPolicy(self.net)
         self.meta = meta
         self.n_obs = int(meta["net"]["n_obs"])
 
     def _indices(self, x: np.ndarray) -> np.ndarray:
-        return greedy_actions(self.net, x)
+        return self.policy(x)

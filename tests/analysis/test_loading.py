@@ -118,3 +118,21 @@ def test_metadata_and_files(eval_run):
     assert meta[0]["meta"]["code_version"] == "v0.1.0-test"
     assert "seeds: 4" in meta[0]["config"]
     assert loading.find_files(eval_run, "train_log.csv") == []
+
+
+def test_fast_read_matches_ledger_records_without_traces(tmp_path):
+    spec, result = make_episode(seed=3)
+    result.path = [[0.0, 0.0, 0.0], [1.0, 0.5, 0.0]]
+    result.param_trace = [{"t": 2.0, "max_depth": 2.5}]
+    result.extra = {"timings": {"plan": 0.01}}
+    run = write_run(tmp_path / "r", [({"seed": 3}, spec, result)])
+    fast = loading._fast_records(run / "ledger.sqlite")
+    with Ledger(run, create=False) as ledger:
+        slow = list(ledger.records())
+    assert len(fast) == len(slow) == 1
+    expected = dict(slow[0])
+    expected["result"] = {
+        k: v for k, v in slow[0]["result"].items() if k not in ("path", "param_trace")
+    }
+    assert fast[0] == expected
+    assert fast[0]["result"]["extra"] == {"timings": {"plan": 0.01}}

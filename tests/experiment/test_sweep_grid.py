@@ -99,3 +99,20 @@ def test_presets_expand_to_the_study_counts():
     assert len(cells) == 1 * 5 * 2 * 50
     assert {c.axes["obstacles.fraction"] for c in cells} == {0.0, 0.25, 0.5, 0.75, 1.0}
     assert len(_expand("experiment=smoke")) == 2 * 2
+
+
+def test_cells_equal_a_full_hydra_composition_of_their_overrides():
+    from navtuner_cli.config import load_spec
+
+    base = [
+        "sweep.axes={robot: [kinematic, dynamic], obstacles.fraction: [0, 0.75],"
+        " tuner.params.max_depth: [2.5]}",
+        "sweep.seeds=[4]",
+        "obstacles.fraction=0.25",  # the axis wins over a base override of the same key
+        "episode.timeout=9",
+    ]
+    cells = _expand(*base)
+    assert len(cells) == 4
+    for cell in cells:
+        assert cell.overrides[-2] == "+tuner.params.max_depth=2.5"
+        assert load_spec(base + list(cell.overrides)).key() == cell.key

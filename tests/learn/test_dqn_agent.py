@@ -13,9 +13,12 @@ from navtuner_cli.errors import NavTunerError
 from navtuner_cli.learn.dqn import (
     DQNAgent,
     EpsilonSchedule,
+    GreedyPolicy,
     ReplayBuffer,
     greedy_actions,
     policy_from_state,
+    step_reward,
+    terminal_reward,
 )
 from navtuner_cli.spec import DQNSpec
 
@@ -265,3 +268,41 @@ def test_training_resumes_after_a_kill(tmp_path):
     assert resumed.epsilon() == straight.epsilon()
     for key, tensor in straight.online.state_dict().items():
         assert torch.equal(tensor, resumed.online.state_dict()[key]), key
+
+
+@pytest.mark.parametrize("arch", ["linear", "mlp", "cnn"])
+def test_fused_greedy_policy_matches_the_dueling_argmax(arch):
+    agent = DQNAgent(arch, 32, P.SPACE_7D, small_cfg(), hidden=[16], seed=4)
+    rng = np.random.default_rng(2)
+    for _ in range(3):  # train a little so V and the heads are not at their init
+        agent.update(random_batch_7d(rng, agent.n_in))
+    policy = GreedyPolicy(agent.online)
+    for _ in range(20):
+        x = rng.random(agent.n_in).astype(np.float32)
+        assert policy(x).tolist() == greedy_actions(agent.online, x).tolist()
+
+
+def test_rewards():
+    assert step_reward(0.35) == -0.35
+    # Success pays l_min / l: a 25 % longer path earns 800, never a detour bonus.
+    assert terminal_reward("success", 20.0, 25.0) == pytest.approx(800.0)
+    assert terminal_reward("success", 20.0, 19.5) == pytest.approx(1000.0)
+    for outcome in ("collision", "timeout", "stuck"):
+        assert terminal_reward(outcome, 20.0, 25.0) == -1000.0
+
+
+def test_checkpoint_metadata(tmp_path):
+    from navtuner_cli.learn import checkpoint
+
+    agent = DQNAgent("linear", 4, NAMES, small_cfg(eps_decay_steps=4, learning_starts=100))
+    for _ in range(2):
+        x = agent.features(np.zeros(4), [0, 0])
+        agent.observe(x, [0, 0], -1.0, x, False)
+    agent.rollouts = 3
+    path = agent.save(tmp_path / "m.pt", space="2d", observation="egocircle")
+    _, meta = checkpoint.load(path)
+    assert (meta["rollouts"], meta["env_steps"], meta["updates"]) == (3, 2, 0)
+    assert meta["epsilon"] == pytest.approx(1.0 - 0.95 * 2 / 4)
+    assert meta["code_version"] and len(meta["config_hash"]) == 16
+    other = DQNAgent("linear", 4, NAMES, small_cfg(lr=0.5))
+    assert other.metadata("2d", "egocircle")["config_hash"] != meta["config_hash"]

@@ -1,0 +1,139 @@
+"""`navtuner sweep` from the command line: summary, exit codes, multirun via joblib."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "experiment"))
+
+from sweep_helpers import cli_cmd, ledger_rows, worker_env  # noqa: E402
+
+from navtuner_cli.cli import main  # noqa: E402
+
+
+def _run(argv, capsys) -> tuple[int, str, str]:
+    try:
+        main(argv)
+        code = 0
+    except SystemExit as exc:
+        code = exc.code or 0
+    out = capsys.readouterr()
+    return code, out.out, out.err
+
+
+@pytest.fixture
+def base(tmp_path):
+    return [
+        f"paths.runs_dir={tmp_path / 'runs'}",
+        "sweep.episode_fn=sweep_episodes:quick",
+        "executor.n_jobs=1",
+        "sweep.name=cli",
+    ]
+
+
+def test_sweep_prints_summary_and_resumes(base, tmp_path, capsys):
+    grid = "sweep.axes={robot: [kinematic, dynamic], obstacles.fraction: [0, 0.5, 1.0]}"
+    code, out, _ = _run(["sweep", "--quiet", *base, grid, "sweep.seeds=3"], capsys)
+    assert code == 0
+    assert "sweep cli: 18 episodes, 18 done, 0 skipped, 0 errors; SR" in out
+    assert len(ledger_rows(tmp_path / "runs" / "cli")) == 18
+    code, out, _ = _run(["sweep", "--quiet", *base, grid, "sweep.seeds=3"], capsys)
+    assert code == 0 and "0 done, 18 skipped" in out
+    code, _, err = _run(["sweep", "--quiet", *base, grid, "sweep.seeds=4"], capsys)
+    assert code == 2 and "use a new name or --force" in err
+    code, out, _ = _run(["sweep", "--quiet", "--force", *base, grid, "sweep.seeds=4"], capsys)
+    assert code == 0 and "24 done, 0 skipped" in out
+
+
+def test_error_episodes_reported_and_retried(base, capsys):
+    ov = [*base, "sweep.episode_fn=sweep_episodes:failing", "sweep.seeds=8"]
+    code, out, err = _run(["sweep", "-q", *ov], capsys)
+    assert code == 0 and "6 done, 0 skipped, 2 errors" in out and "--retry-errors" in err
+    code, out, _ = _run(["sweep", "-q", *ov], capsys)
+    assert "0 done, 8 skipped, 0 errors" in out
+    code, out, _ = _run(["sweep", "-q", "--retry-errors", *ov], capsys)
+    assert "0 done, 6 skipped, 2 errors" in out
+
+
+@pytest.mark.parametrize(
+    "extra",
+    [
+        ["obstacles.fractoin=0.5"],
+        ["world=atlantis"],
+        ["episode.timeout=soon"],
+        ["sweep.axes={robot: []}"],
+        ["sweep.seeds=0"],
+        ["sweep.name=../../etc"],
+        ["sweep.name=a b"],
+        ["executor=dask"],
+        ["robot=kinematic,dynamic"],  # a sweep value without -m
+    ],
+)
+def test_bad_input_exit_2_one_line_nothing_written(base, tmp_path, capsys, extra):
+    code, out, err = _run(["sweep", "-q", *base, *extra], capsys)
+    assert code == 2
+    assert err.startswith("error: ") and err.count("\n") == 1 and "Traceback" not in err
+    assert not (tmp_path / "runs").exists()
+
+
+def test_unwritable_runs_dir(base, tmp_path, capsys):
+    (tmp_path / "afile").write_text("")
+    code, _, err = _run(["sweep", "-q", *base, f"paths.runs_dir={tmp_path / 'afile' / 'r'}"], capsys)
+    assert code == 2 and "not writable" in err and err.count("\n") == 1
+
+
+def test_unreachable_dask_in_a_real_process(base, tmp_path):
+    proc = subprocess.run(
+        cli_cmd(
+            "sweep", *base, "executor=dask", "executor.address=tcp://127.0.0.1:9",
+            "executor.connect_timeout=1",
+        ),
+        env=worker_env(),
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert proc.returncode == 2
+    lines = [ln for ln in proc.stderr.splitlines() if ln.strip()]
+    assert lines == [lines[0]] and lines[0].startswith("error: cannot reach the dask scheduler")
+    assert not (tmp_path / "runs").exists()
+
+
+def test_multirun_joblib_launcher(base, tmp_path):
+    runs = tmp_path / "runs"
+    args = [
+        "sweep", "-m", "-q", "hydra/launcher=joblib", "hydra.launcher.n_jobs=2",
+        *base, "sweep.name=mr", "robot=kinematic,dynamic", "obstacles.fraction=0,0.5",
+        "sweep.seeds=3",
+    ]
+    proc = subprocess.run(cli_cmd(*args), env=worker_env(), capture_output=True, text=True,
+                          timeout=120, cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    jobs = sorted(p.parent.name for p in (runs / "mr").glob("*/ledger.sqlite"))
+    assert jobs == [
+        "obstacles.fraction=0,robot=dynamic",
+        "obstacles.fraction=0,robot=kinematic",
+        "obstacles.fraction=0.5,robot=dynamic",
+        "obstacles.fraction=0.5,robot=kinematic",
+    ]
+    for job in jobs:
+        assert len(ledger_rows(runs / "mr" / job)) == 3
+        assert (runs / "mr" / job / "config.yaml").is_file()
+    assert proc.stdout.count("3 done, 0 skipped") == 4
+    # Hydra's own outputs stay under the sweep, not in the working directory.
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["runs"]
+    assert (runs / "mr" / ".hydra" / "multirun.yaml").is_file()
+
+    again = subprocess.run(cli_cmd(*args), env=worker_env(), capture_output=True, text=True,
+                           timeout=120, cwd=tmp_path)
+    assert again.returncode == 0 and again.stdout.count("0 done, 3 skipped") == 4
+
+
+def test_multirun_bad_combination_writes_nothing(base, tmp_path, capsys):
+    code, _, err = _run(["sweep", "-m", "-q", *base, "robot=kinematic,nosuch"], capsys)
+    assert code == 2 and "robot/nosuch" in err and err.count("\n") == 1
+    assert not (tmp_path / "runs").exists()
