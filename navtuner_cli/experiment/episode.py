@@ -77,7 +77,9 @@ def simulate(
     rng = np.random.default_rng(np.random.SeedSequence([spec.seed, 0x7E7E]))
     tuner = tuner if tuner is not None else make_tuner(spec.tuner)
     base = planner_params(spec.planner)
-    params = tuner.reset(TunerContext(spec=spec, world=world, params=base, rng=rng))
+    params = tuner.reset(
+        TunerContext(spec=spec, world=world, params=base, rng=rng, reference=ref_path, l_min=l_min)
+    )
 
     sim = Simulator(world, spec.robot, spec.sensor)
     try:
@@ -130,7 +132,7 @@ def _loop(spec, world, sim, nav, tuner, params, snapshot_times, record_samples) 
     pending_snaps = sorted(snapshot_times)
     timing = {"sensing": 0.0, "physics": 0.0, "tuner": 0.0}
     length = 0.0
-    best_dist = float(np.hypot(*(sim.pose[:2] - goal)))
+    best_dist = np.inf
     last_progress_t = 0.0
     outcome = "timeout"
 
@@ -178,9 +180,14 @@ def _loop(spec, world, sim, nav, tuner, params, snapshot_times, record_samples) 
         path.append([round(sim.time, 6), float(sim.pose[0]), float(sim.pose[1])])
         if ended:
             break
-        dist = float(np.hypot(*(sim.pose[:2] - goal)))
-        if dist < best_dist - PROGRESS_STEP:
-            best_dist, last_progress_t = dist, sim.time
+        if stuck_after > 0:
+            # Progress = the navigation function (cost to the goal around known
+            # obstacles) falling, so a detour the maze forces counts as progress.
+            dist = float(nav.global_planner.cost_to_go(sim.pose[:2])[0])
+            if not np.isfinite(dist):
+                dist = best_dist
+            if dist < best_dist - PROGRESS_STEP:
+                best_dist, last_progress_t = dist, sim.time
         if stuck_after > 0 and sim.time - last_progress_t >= stuck_after:
             outcome = "stuck"
             break

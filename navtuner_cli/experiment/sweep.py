@@ -19,6 +19,7 @@ runs/<name>/.hydra/.
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 import os
@@ -116,13 +117,19 @@ def plan_sweep(
     force: bool = False,
     retry_errors: bool = False,
     connect: bool = True,
+    job_axes: dict | None = None,
 ) -> SweepPlan:
-    """Validate a sweep completely, writing nothing. Raises NavTunerError (one line)."""
+    """Validate a sweep completely, writing nothing. Raises NavTunerError (one line).
+
+    `job_axes` (a multirun job's swept overrides) are recorded with every cell's axes.
+    """
     overrides = normalize_overrides(overrides)
     cfg = compose(overrides)
     name = check_sweep_name(str(cfg.sweep.name))
     resolve_fn(str(cfg.sweep.episode_fn))
     cells = expand(cfg, overrides)
+    if job_axes:
+        cells = [dataclasses.replace(c, axes={**job_axes, **c.axes}) for c in cells]
     root = runs_dir(cfg)
     run_dir = Path(run_dir) if run_dir is not None else root / name
     check_writable(run_dir)
@@ -334,7 +341,12 @@ class JobTask:
 
         job_overrides = list(HydraConfig.get().overrides.task)
         run_dir = runs_dir(cfg) / str(cfg.sweep.name) / job_dirname(job_overrides, self.swept)
-        plan = plan_sweep(job_overrides, run_dir=run_dir, retry_errors=self.retry_errors)
+        plan = plan_sweep(
+            job_overrides,
+            run_dir=run_dir,
+            retry_errors=self.retry_errors,
+            job_axes=job_axes(job_overrides, self.swept),
+        )
         quiet = self.quiet or HydraConfig.get().launcher._target_.split(".")[-1] != "BasicLauncher"
         return execute(plan, quiet=quiet, command=self.command)
 
@@ -351,6 +363,19 @@ def job_dirname(job_overrides: Sequence[str], swept: Sequence[str]) -> str:
             parts.append(f"{key.lstrip('+~')}={value}")
     name = _UNSAFE.sub("_", ",".join(sorted(parts))) or "job"
     return "job" + name if name.startswith(".") else name
+
+
+def job_axes(job_overrides: Sequence[str], swept: Sequence[str]) -> dict:
+    """The swept overrides of one multirun job as {key: value}, e.g. {"tuner": "oracle"}."""
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+
+    parser = OverridesParser.create()
+    out = {}
+    for ov in job_overrides:
+        parsed = parser.parse_override(ov)
+        if parsed.key_or_group in swept:
+            out[parsed.key_or_group] = parsed.value()
+    return out
 
 
 # --- helpers ------------------------------------------------------------------------

@@ -27,6 +27,8 @@ class TunerContext:
     world: World
     params: Params  # the planner's configured parameters (DV unless overridden)
     rng: np.random.Generator
+    reference: np.ndarray = field(default_factory=lambda: np.empty((0, 2)))  # true-map optimal path
+    l_min: float = float("nan")  # its length [m]
 
 
 @dataclass

@@ -123,6 +123,13 @@ def test_multirun_joblib_launcher(base, tmp_path):
     for job in jobs:
         assert len(ledger_rows(runs / "mr" / job)) == 3
         assert (runs / "mr" / job / "config.yaml").is_file()
+    # Each record carries its job's swept values, so the jobs read back as one result set.
+    from navtuner_cli.experiment.ledger import Ledger
+
+    with Ledger(runs / "mr" / "obstacles.fraction=0.5,robot=dynamic", create=False) as led:
+        rec = next(led.records())
+        assert rec["axes"] == {"robot": "dynamic", "obstacles.fraction": 0.5, "seed": rec["spec"]["seed"]}
+        assert rec["spec"]["robot"]["mode"] == "dynamic"
     assert proc.stdout.count("3 done, 0 skipped") == 4
     # Hydra's own outputs stay under the sweep, not in the working directory.
     assert sorted(p.name for p in tmp_path.iterdir()) == ["runs"]
