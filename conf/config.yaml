@@ -11,6 +11,7 @@ defaults:
   - episode: default
   - executor: local
   - sweep: default
+  - collect: default
   - _self_
   # A preset of conf/experiment/ (`experiment=smoke`) patches anything above.
   - optional experiment: null

@@ -45,6 +45,21 @@ class SweepSpec:
 
 
 @dataclass
+class CollectSpec:
+    """Batch data for the best values and the supervised tuners (`navtuner collect`)."""
+
+    name: str = "collect"  # run folder runs/<name>/
+    parameters: list[str] = field(default_factory=lambda: ["max_depth", "planner_frequency"])
+    rhos: list[float] = field(default_factory=lambda: [0.75, 1.0, 1.25, 1.5])  # [m]
+    runs: int = 10  # episodes (seeds) per (parameter, rho, bin) cell
+    seed_start: int = 0
+    obstacles: int = 200  # obstacle count per episode (the maze maximum)
+    timeout: float | None = None  # episode time limit [s]; null: episode.timeout
+    bins: dict[str, Any] = field(default_factory=dict)  # per parameter: subset of its bins
+    episode_fn: str = "navtuner_cli.learn.collect:collect_episode"  # module:function
+
+
+@dataclass
 class PathsSpec:
     runs_dir: str = "runs"
 
@@ -61,6 +76,7 @@ class NavTunerConfig:
     executor: ExecutorSpec = field(default_factory=ExecutorSpec)
     sweep: SweepSpec = field(default_factory=SweepSpec)
     paths: PathsSpec = field(default_factory=PathsSpec)
+    collect: CollectSpec = field(default_factory=CollectSpec)
     seed: int = 0
 
 

@@ -102,6 +102,9 @@ class PlannerSpec:
     unreachable_end_penalty: float = 5.0  # cost-to-go allowance for a band ending on an inscribed cell [m]
     static_in_egocircle: bool = True  # map obstacles near the robot join the egocircle
     turn_lookahead: float = 0.3  # band point that decides a turn in place [m]
+    turn_speed_floor: float = 0.2  # fraction of max_v allowed at the full turn rate
+    footprint_padding: float = 0.02  # added to the robot radius in the feasibility check [m]
+    footprint_model: str = "point"  # point | circular: where TEB's obstacle distances start
 
 
 @dataclass
@@ -138,6 +141,9 @@ class DQNSpec:
     rollouts: int = 1000  # training episodes in total
     warm_rollouts: int = 200  # init=warm: the first rollouts clone the best values
     checkpoint_every: int = 50  # rollouts between checkpoints
+    actors: int = 2  # parallel rollout processes (1 = in the learner's process)
+    episode_timeout: float = 600.0  # training episode time limit [s]
+    no_progress_timeout: float = 60.0  # training rollouts end as `stuck` after this long without progress [s]
 
 
 @dataclass

@@ -15,6 +15,9 @@ costmap_cost_scaling: 10.0
 unreachable_end_penalty: 5.0
 static_in_egocircle: true
 turn_lookahead: 0.3
+turn_speed_floor: 0.2
+footprint_padding: 0.02
+footprint_model: point
 # egoTEB-style local planner internals (navtuner_cli/nav/local_planner.py).
 egocircle_points_per_bin: 3
 gap_max_width: 1.5707963267948966

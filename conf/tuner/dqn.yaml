@@ -26,3 +26,6 @@ dqn:
   rollouts: 1000
   warm_rollouts: 200
   checkpoint_every: 50
+  actors: 2  # parallel rollout processes
+  episode_timeout: 600.0  # training time limit [s]
+  no_progress_timeout: 60.0  # training rollouts stuck this long end as `stuck` [s]

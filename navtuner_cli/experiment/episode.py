@@ -20,8 +20,9 @@ import numpy as np
 from navtuner_cli.experiment.result import EpisodeResult
 from navtuner_cli.nav.navigator import Navigator
 from navtuner_cli.nav.reference import reference_path
+from navtuner_cli.params import Params
 from navtuner_cli.spec import EpisodeSpec
-from navtuner_cli.tuners.base import OBS_RANGE, Observation, Tuner, TunerContext
+from navtuner_cli.tuners.base import Observation, Tuner, TunerContext
 from navtuner_cli.tuners.fixed import planner_params
 from navtuner_cli.worlds.build import world_from_spec
 
@@ -50,6 +51,7 @@ class EpisodeRun:
     reference: np.ndarray
     snapshots: list[Snapshot] = field(default_factory=list)
     samples: list[dict] = field(default_factory=list)  # tuner observations, if recorded
+    final_pose: np.ndarray | None = None  # x, y [m], yaw [rad] where the episode ended
 
 
 def run_episode(spec: EpisodeSpec, tuner: Tuner | None = None) -> EpisodeResult:
@@ -64,16 +66,11 @@ def simulate(
     record_samples: bool = False,
 ) -> EpisodeRun:
     """Run one episode and keep the detail: snapshots for plots, tuner samples for learning."""
-    from navtuner_cli.sim.simulator import Simulator
     from navtuner_cli.tuners.registry import make_tuner
 
     wall0 = time.perf_counter()
     world = world_from_spec(spec)
-    res = spec.world.resolution
-    true_grid = world.occupancy(res, obstacles=True)
-    known_grid = world.occupancy(res, obstacles=False)
-    ref_path, l_min = reference_path(true_grid, world.start[:2], world.goal, spec.robot.radius)
-
+    ref_path, l_min = episode_reference(spec, world)
     rng = np.random.default_rng(np.random.SeedSequence([spec.seed, 0x7E7E]))
     tuner = tuner if tuner is not None else make_tuner(spec.tuner)
     base = planner_params(spec.planner)
@@ -81,128 +78,197 @@ def simulate(
         TunerContext(spec=spec, world=world, params=base, rng=rng, reference=ref_path, l_min=l_min)
     )
 
-    sim = Simulator(world, spec.robot, spec.sensor)
+    loop = EpisodeLoop(spec, world, params, snapshot_times, record_samples)
     try:
-        sim.reset()
-        nav = Navigator(known_grid, world.goal, spec.planner, spec.robot, params, spec.sensor.range_max)
-        run = _loop(spec, world, sim, nav, tuner, params, snapshot_times, record_samples)
-    finally:
-        sim.close()
-
-    outcome, t_end, length, trace, path, timings = run["outcome"], run["t"], run["length"], run["trace"], run["path"], run["timing"]
-    spl = 0.0
-    if outcome == "success" and math.isfinite(l_min) and l_min > 0:
-        spl = l_min / max(length, l_min)
-    timings["wall"] = time.perf_counter() - wall0
-    result = EpisodeResult(
-        outcome=outcome,
-        path_length=float(length),
-        time=float(t_end),
-        l_min=float(l_min),
-        spl=float(spl),
-        replans=int(nav.replans),
-        wall_time=float(timings["wall"]),
-        world=spec.world.name,
-        seed=int(spec.seed),
-        tuner=spec.tuner.name,
-        start=[float(v) for v in world.start],
-        goal=[float(v) for v in world.goal],
-        obstacles_requested=int(world.requested),
-        obstacles_placed=int(world.placed),
-        param_trace=trace,
-        path=path if spec.episode.record_trace else [],
-        extra={"timing": timings, "replan_ms": [1e3 * d for d in nav.timers.replans]},
-    )
-    return EpisodeRun(result, world, ref_path, run["snapshots"], run["samples"])
-
-
-def _loop(spec, world, sim, nav, tuner, params, snapshot_times, record_samples) -> dict:
-    dt = spec.robot.dt
-    local_period = 1.0 / spec.planner.local_rate
-    sub_steps = max(1, int(round(local_period / dt)))
-    cycles_per_tuner = max(1, int(round(spec.episode.tuner_period / (sub_steps * dt))))
-    max_cycles = int(math.ceil(spec.episode.timeout / (sub_steps * dt)))
-    goal = np.asarray(world.goal, dtype=float)
-    tol = spec.planner.goal_tolerance
-    stuck_after = spec.episode.no_progress_timeout
-
-    trace = [{"t": 0.0, **params.as_dict()}]
-    path = [[0.0, float(sim.pose[0]), float(sim.pose[1])]]
-    snapshots, samples = [], []
-    pending_snaps = sorted(snapshot_times)
-    timing = {"sensing": 0.0, "physics": 0.0, "tuner": 0.0}
-    length = 0.0
-    best_dist = np.inf
-    last_progress_t = 0.0
-    outcome = "timeout"
-
-    for cycle in range(max_cycles):
-        t = sim.time
-        if cycle > 0 and cycle % cycles_per_tuner == 0:
+        while (obs := loop.next_decision()) is not None:
             k0 = time.perf_counter()
-            obs = Observation(
-                t=t,
-                pose=sim.pose.copy(),
-                egocircle=nav.egocircle.observation(),
-                scan=last_scan,
-                params=nav.params,
-            )
             new = tuner.act(obs)
-            timing["tuner"] += time.perf_counter() - k0
-            if record_samples:
-                samples.append({"t": t, "egocircle": obs.egocircle, "scan": last_scan, "params": nav.params, "pose": obs.pose})
-            if new != nav.params:
-                nav.set_params(new)
-            trace.append({"t": round(t, 6), **new.as_dict()})
+            loop.timing["tuner"] += time.perf_counter() - k0
+            loop.apply(new, obs)
+    finally:
+        loop.close()
+    return loop.episode_run(ref_path, l_min, wall0)
 
+
+def episode_reference(spec: EpisodeSpec, world) -> tuple[np.ndarray, float]:
+    """The true-map shortest path of the episode and its length l_min [m]."""
+    true_grid = world.occupancy(spec.world.resolution, obstacles=True)
+    return reference_path(true_grid, world.start[:2], world.goal, spec.robot.radius)
+
+
+class EpisodeLoop:
+    """The episode loop as a stepper: it runs the sim until the next tuner
+    decision is due, hands out the observation, and resumes after `apply`.
+
+    `simulate` and the gymnasium environment both drive it, so an episode
+    stepped from outside is the same episode, bit for bit. A decision falls
+    at the start of a local cycle, before that cycle's scan: the observation
+    holds the previous cycle's scan and the new parameters act on this cycle.
+    """
+
+    def __init__(self, spec: EpisodeSpec, world, params, snapshot_times=(), record_samples=False):
+        from navtuner_cli.sim.simulator import Simulator
+
+        self.spec, self.world = spec, world
+        dt = spec.robot.dt
+        self.sub_steps = max(1, int(round((1.0 / spec.planner.local_rate) / dt)))
+        self.cycles_per_tuner = max(
+            1, int(round(spec.episode.tuner_period / (self.sub_steps * dt)))
+        )
+        self.max_cycles = int(math.ceil(spec.episode.timeout / (self.sub_steps * dt)))
+        self.goal = np.asarray(world.goal, dtype=float)
+        self.tol = spec.planner.goal_tolerance
+        self.stuck_after = spec.episode.no_progress_timeout
+        self.record_samples = record_samples
+
+        self.sim = Simulator(world, spec.robot, spec.sensor)
+        try:
+            self.sim.reset()
+            known_grid = world.occupancy(spec.world.resolution, obstacles=False)
+            self.nav = Navigator(
+                known_grid, world.goal, spec.planner, spec.robot, params, spec.sensor.range_max
+            )
+        except BaseException:
+            self.sim.close()
+            raise
+        sim = self.sim
+        self.trace = [{"t": 0.0, **params.as_dict()}]
+        self.path = [[0.0, float(sim.pose[0]), float(sim.pose[1])]]
+        self.snapshots: list[Snapshot] = []
+        self.samples: list[dict] = []
+        self._pending_snaps = sorted(snapshot_times)
+        self.timing = {"sensing": 0.0, "physics": 0.0, "tuner": 0.0}
+        self.length = 0.0
+        self._best_dist = np.inf
+        self._last_progress_t = 0.0
+        self.outcome = "timeout"
+        self.done = False
+        self._cycle = 0
+        self._decided = -1  # the cycle whose decision has been handed out
+        self._last_scan = None
+        self._closed = False
+
+    def next_decision(self) -> Observation | None:
+        """Run until a tuner decision is due; its observation, or None once the episode ended."""
+        while not self.done:
+            if self._cycle >= self.max_cycles:
+                self.done = True
+                break
+            cycle = self._cycle
+            if cycle > 0 and cycle % self.cycles_per_tuner == 0 and self._decided != cycle:
+                self._decided = cycle
+                return Observation(
+                    t=self.sim.time,
+                    pose=self.sim.pose.copy(),
+                    egocircle=self.nav.egocircle.observation(),
+                    scan=self._last_scan,
+                    params=self.nav.params,
+                )
+            self._run_cycle()
+        return None
+
+    def apply(self, new: Params, obs: Observation) -> None:
+        """Apply the tuner's parameters for the decision `obs` (from `next_decision`)."""
+        nav = self.nav
+        if self.record_samples:
+            self.samples.append(
+                {"t": obs.t, "egocircle": obs.egocircle, "scan": obs.scan, "params": nav.params, "pose": obs.pose}
+            )  # fmt: skip
+        if new != nav.params:
+            nav.set_params(new)
+        self.trace.append({"t": round(obs.t, 6), **new.as_dict()})
+
+    def _run_cycle(self) -> None:
+        sim, nav = self.sim, self.nav
+        t = sim.time
         s0 = time.perf_counter()
-        last_scan = sim.scan()
-        timing["sensing"] += time.perf_counter() - s0
-        step = nav.step(t, sim.pose, sim.velocity, last_scan, sim.scan_angles)
-        if pending_snaps and t >= pending_snaps[0]:
-            pending_snaps.pop(0)
-            snapshots.append(_snapshot(t, sim.pose, step, nav))
+        self._last_scan = sim.scan()
+        self.timing["sensing"] += time.perf_counter() - s0
+        step = nav.step(t, sim.pose, sim.velocity, self._last_scan, sim.scan_angles)
+        if self._pending_snaps and t >= self._pending_snaps[0]:
+            self._pending_snaps.pop(0)
+            self.snapshots.append(_snapshot(t, sim.pose, step, nav))
 
         p0 = time.perf_counter()
         ended = False
-        for _ in range(sub_steps):
+        for _ in range(self.sub_steps):
             prev = sim.pose[:2].copy()
             collided = sim.step(step.v, step.w, 1)
             xy = sim.pose[:2]
-            length += float(np.hypot(*(xy - prev)))
+            self.length += float(np.hypot(*(xy - prev)))
             if collided:
-                outcome, ended = "collision", True
+                self.outcome, ended = "collision", True
                 break
-            if np.hypot(*(xy - goal)) <= tol:
-                outcome, ended = "success", True
+            if np.hypot(*(xy - self.goal)) <= self.tol:
+                self.outcome, ended = "success", True
                 break
-        timing["physics"] += time.perf_counter() - p0
-        path.append([round(sim.time, 6), float(sim.pose[0]), float(sim.pose[1])])
+        self.timing["physics"] += time.perf_counter() - p0
+        self.path.append([round(sim.time, 6), float(sim.pose[0]), float(sim.pose[1])])
+        self._cycle += 1
         if ended:
-            break
+            self.done = True
+            return
+        stuck_after = self.stuck_after
         if stuck_after > 0:
             # Progress = the navigation function (cost to the goal around known
             # obstacles) falling, so a detour the maze forces counts as progress.
             dist = float(nav.global_planner.cost_to_go(sim.pose[:2])[0])
             if not np.isfinite(dist):
-                dist = best_dist
-            if dist < best_dist - PROGRESS_STEP:
-                best_dist, last_progress_t = dist, sim.time
-        if stuck_after > 0 and sim.time - last_progress_t >= stuck_after:
-            outcome = "stuck"
-            break
+                dist = self._best_dist
+            if dist < self._best_dist - PROGRESS_STEP:
+                self._best_dist, self._last_progress_t = dist, sim.time
+        if stuck_after > 0 and sim.time - self._last_progress_t >= stuck_after:
+            self.outcome = "stuck"
+            self.done = True
 
-    timing.update({k: v for k, v in nav.timers.total.items()})
-    return {
-        "outcome": outcome,
-        "t": sim.time,
-        "length": length,
-        "trace": trace,
-        "path": path,
-        "snapshots": snapshots,
-        "samples": samples,
-        "timing": timing,
-    }
+    @property
+    def pose(self) -> np.ndarray:
+        return self.sim.pose.copy()
+
+    @property
+    def time(self) -> float:
+        return float(self.sim.time)
+
+    def close(self) -> None:
+        if not self._closed:
+            self._final_pose = self.sim.pose.copy()
+            self._final_time = float(self.sim.time)
+            self.sim.close()
+            self._closed = True
+
+    def episode_run(self, ref_path, l_min: float, wall0: float) -> EpisodeRun:
+        """The finished episode as an `EpisodeRun` (`wall0`: perf_counter at its start)."""
+        self.close()
+        spec, world, nav = self.spec, self.world, self.nav
+        timings = dict(self.timing)
+        timings.update({k: v for k, v in nav.timers.total.items()})
+        outcome, length = self.outcome, self.length
+        spl = 0.0
+        if outcome == "success" and math.isfinite(l_min) and l_min > 0:
+            spl = l_min / max(length, l_min)
+        timings["wall"] = time.perf_counter() - wall0
+        result = EpisodeResult(
+            outcome=outcome,
+            path_length=float(length),
+            time=float(self._final_time),
+            l_min=float(l_min),
+            spl=float(spl),
+            replans=int(nav.replans),
+            wall_time=float(timings["wall"]),
+            world=spec.world.name,
+            seed=int(spec.seed),
+            tuner=spec.tuner.name,
+            start=[float(v) for v in world.start],
+            goal=[float(v) for v in world.goal],
+            obstacles_requested=int(world.requested),
+            obstacles_placed=int(world.placed),
+            param_trace=self.trace,
+            path=self.path if spec.episode.record_trace else [],
+            extra={"timing": timings, "replan_ms": [1e3 * d for d in nav.timers.replans]},
+        )
+        return EpisodeRun(
+            result, world, ref_path, self.snapshots, self.samples, final_pose=self._final_pose
+        )
 
 
 def _snapshot(t, pose, step, nav) -> Snapshot:

@@ -121,6 +121,22 @@ class Ledger:
     def count(self, status: str | None = None) -> int:
         return len(self.keys(status))
 
+    def outcome_counts(self) -> dict[str, int]:
+        """{outcome: count} over done records, read inside SQLite (paths are never parsed)."""
+        try:
+            rows = self._db.execute(
+                "SELECT json_extract(result, '$.outcome'), count(*) FROM episodes"
+                " WHERE status = 'done' GROUP BY 1"
+            ).fetchall()
+        except sqlite3.OperationalError:  # an SQLite built without the JSON functions
+            counts: dict[str, int] = {}
+            for rec in self.records():
+                if rec["status"] == "done":
+                    outcome = str((rec["result"] or {}).get("outcome"))
+                    counts[outcome] = counts.get(outcome, 0) + 1
+            return counts
+        return {str(outcome): n for outcome, n in rows}
+
     def records(self) -> Iterator[dict]:
         """Every record as {key, status, axes, spec, result, error, finished_at, host}."""
         rows = self._db.execute(

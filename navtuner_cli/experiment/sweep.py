@@ -477,12 +477,8 @@ def _code_version(version: str) -> str:
 
 
 def _ledger_totals(ledger: Ledger) -> tuple[int, int]:
-    done = successes = 0
-    for rec in ledger.records():
-        if rec["status"] == "done":
-            done += 1
-            successes += (rec["result"] or {}).get("outcome") == "success"
-    return done, successes
+    counts = ledger.outcome_counts()
+    return sum(counts.values()), counts.get("success", 0)
 
 
 def _axes_str(axes: dict) -> str:

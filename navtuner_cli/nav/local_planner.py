@@ -247,8 +247,11 @@ class LocalPlanner:
             bands[1:] = frac[:, :, None] * g[:, None, :]
             n[1:] = cnt
         v0 = float(np.asarray(velocity, dtype=float).reshape(-1)[0])
-        d_min = float(sp.min_obstacle_dist)
-        d_inf = float(p.inflation_dist)
+        # TEB measures obstacle distances from the footprint model: with the
+        # circular footprint, centre distances are offset by the robot radius.
+        offset = rb.radius if sp.footprint_model == "circular" else 0.0
+        d_min = float(sp.min_obstacle_dist) + offset
+        d_inf = float(p.inflation_dist) + offset
         _teb.optimise(
             bands, n, sorted_pts, start, nx, half, cell, radius, int(sp.optimisation_iterations),
             sp.weight_time, sp.weight_obstacle, sp.weight_inflation, sp.weight_kinematics_nh,
@@ -294,7 +297,7 @@ class LocalPlanner:
 
         hit = _teb.first_collision(
             bands[best, : n[best]], int(p.feasibility_check_no_poses),
-            sorted_pts, start, nx, half, cell, rb.radius,
+            sorted_pts, start, nx, half, cell, rb.radius + sp.footprint_padding,
         )  # fmt: skip
         if hit >= 0:
             self.reset()
@@ -338,6 +341,12 @@ class LocalPlanner:
         v_hi = max(v0, 0.0) + rb.acc_v * period
         if v * scale > v_hi:
             scale = v_hi / v
+        # Slow down in sharp turns: the 60 deg sensor has not seen where a tight
+        # arc goes (TEB's limits come from its acceleration constraints; ours from
+        # the turn rate), so at the full turn rate the robot nearly turns in place.
+        v_turn = rb.max_v * max(self.spec.turn_speed_floor, 1.0 - abs(w * scale) / rb.max_w)
+        if v * scale > v_turn:
+            scale = v_turn / v
         # A turn rate the robot cannot reach within one cycle would leave it on a
         # wider arc than the band's: slow down instead, keeping the curvature.
         w_lo, w_hi = w0 - rb.acc_w * period, w0 + rb.acc_w * period

@@ -14,6 +14,7 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
+from numba import njit
 
 from navtuner_cli.nav.costmap import Costmap
 from navtuner_cli.nav.egocircle import EgoCircle
@@ -121,33 +122,12 @@ class Navigator:
         return NavStep(local.v, local.w, local, bool(reason), reason)
 
     def _map_points(self, pose: np.ndarray) -> np.ndarray:
-        """Robot-frame centres of the costmap's lethal boundary cells within d_LA."""
+        """Robot-frame points on the free faces of the costmap's lethal cells within d_LA."""
         cm = self.costmap
-        res = cm.resolution
-        reach = float(self.params.max_depth) + res
-        iy0, ix0 = cm.grid.world_to_cell(pose[0] - reach, pose[1] - reach)
-        iy1, ix1 = cm.grid.world_to_cell(pose[0] + reach, pose[1] + reach)
-        ny, nx = cm.lethal.shape
-        y0, x0 = max(int(iy0), 0), max(int(ix0), 0)
-        y1, x1 = min(int(iy1) + 1, ny), min(int(ix1) + 1, nx)
-        if y0 >= y1 or x0 >= x1:
-            return np.empty((0, 2))
-        win = cm.lethal[y0:y1, x0:x1]
-        # Interior cells are hidden behind their boundary: keep cells with a free 4-neighbour.
-        pad = np.pad(win, 1, constant_values=True)
-        free_s, free_n = ~pad[:-2, 1:-1], ~pad[2:, 1:-1]
-        free_w, free_e = ~pad[1:-1, :-2], ~pad[1:-1, 2:]
-        iy, ix = np.nonzero(win & (free_s | free_n | free_w | free_e))
-        x, y = cm.grid.cell_to_world(iy + y0, ix + x0)
-        # A cell centre lies up to half a cell inside the obstacle: move each point
-        # onto the cell's free faces (its corner where two faces are free), so the
-        # planner's clearances are not overestimated by half a cell.
-        half = 0.5 * res
-        x = x + half * (free_e[iy, ix].astype(float) - free_w[iy, ix])
-        y = y + half * (free_n[iy, ix].astype(float) - free_s[iy, ix])
-        dx, dy = x - pose[0], y - pose[1]
-        c, s = np.cos(pose[2]), np.sin(pose[2])
-        return np.stack([c * dx + s * dy, -s * dx + c * dy], axis=1)
+        return _boundary_points(
+            cm.lethal, cm.grid.origin[0], cm.grid.origin[1], cm.resolution,
+            float(pose[0]), float(pose[1]), float(pose[2]), float(self.params.max_depth),
+        )  # fmt: skip
 
     def _replan_reason(self, t: float, map_changed: bool) -> str:
         if self._force_replan or self.plan is None:
@@ -166,3 +146,48 @@ class Navigator:
         i = int(np.argmin(d))
         ahead = path[i:]
         return ahead[np.hypot(*(ahead - self._pose[:2]).T) > 2.0 * self.robot.radius]
+
+
+@njit(cache=True)
+def _boundary_points(lethal, x0, y0, res, px, py, yaw, radius):
+    """Lethal cells with a free 4-neighbour within `radius` of (px, py), as robot-frame
+    points. A cell centre lies up to half a cell inside the obstacle, so each point is
+    moved onto the cell's free faces (its corner where two faces are free): the
+    planner's clearances are then not overestimated by half a cell."""
+    ny, nx = lethal.shape
+    reach = radius + res
+    ix0 = max(int(np.floor((px - reach - x0) / res)), 0)
+    ix1 = min(int(np.floor((px + reach - x0) / res)) + 1, nx)
+    iy0 = max(int(np.floor((py - reach - y0) / res)), 0)
+    iy1 = min(int(np.floor((py + reach - y0) / res)) + 1, ny)
+    c, s = np.cos(yaw), np.sin(yaw)
+    out = np.empty((max((iy1 - iy0) * (ix1 - ix0), 0), 2))
+    m = 0
+    half = 0.5 * res
+    r2 = reach * reach
+    for iy in range(iy0, iy1):
+        for ix in range(ix0, ix1):
+            if not lethal[iy, ix]:
+                continue
+            fs = iy > 0 and not lethal[iy - 1, ix]
+            fn = iy < ny - 1 and not lethal[iy + 1, ix]
+            fw = ix > 0 and not lethal[iy, ix - 1]
+            fe = ix < nx - 1 and not lethal[iy, ix + 1]
+            if not (fs or fn or fw or fe):
+                continue
+            x = x0 + (ix + 0.5) * res - px
+            y = y0 + (iy + 0.5) * res - py
+            if fe:
+                x += half
+            if fw:
+                x -= half
+            if fn:
+                y += half
+            if fs:
+                y -= half
+            if x * x + y * y > r2:
+                continue
+            out[m, 0] = c * x + s * y
+            out[m, 1] = -s * x + c * y
+            m += 1
+    return out[:m]

@@ -66,3 +66,12 @@ def healing(spec: EpisodeSpec) -> EpisodeResult:
     if spec.seed % 4 == 3 and os.environ.get("SWEEP_TEST_HEALED") != "1":
         raise RuntimeError(f"synthetic failure at seed {spec.seed}")
     return quick(spec)
+
+
+def thread_env(spec: EpisodeSpec) -> EpisodeResult:
+    """Reports the worker's thread-pool settings in `extra`."""
+    import os
+
+    result = quick(spec)
+    result.extra = {v: os.environ.get(v) for v in ("OMP_NUM_THREADS", "NUMBA_NUM_THREADS")}
+    return result

@@ -157,3 +157,11 @@ def test_failed_first_write_removes_what_it_created(base, runs, monkeypatch):
     with pytest.raises(NavTunerError, match="No space left on device"):
         run_sweep(_ov(base), quiet=True)
     assert not runs.exists()
+
+
+def test_workers_use_one_thread_each(base, runs):
+    run_sweep(_ov(base, "executor.n_jobs=2", "sweep.episode_fn=sweep_episodes:thread_env"), quiet=True)
+    with Ledger(runs / "t", create=False) as ledger:
+        extras = [r["result"]["extra"] for r in ledger.records()]
+    assert len(extras) == 20
+    assert all(e == {"OMP_NUM_THREADS": "1", "NUMBA_NUM_THREADS": "1"} for e in extras)

@@ -41,3 +41,11 @@ def test_missing_and_corrupt_ledgers_are_user_errors(tmp_path):
     bad.write_bytes(b"this is not a database" * 100)
     with pytest.raises(NavTunerError, match="unreadable ledger"):
         Ledger(tmp_path, create=False)
+
+
+def test_outcome_counts_skip_errors(tmp_path):
+    with Ledger(tmp_path) as led:
+        for i, outcome in enumerate(["success", "success", "collision", "timeout"]):
+            led.record(f"k{i}", {}, {}, result={"outcome": outcome, "path": [[0, 1, 2]] * 50})
+        led.record("e", {}, {}, error="Traceback")
+        assert led.outcome_counts() == {"success": 2, "collision": 1, "timeout": 1}

@@ -24,7 +24,10 @@ def test_real_episode_sweep_is_deterministic_across_workers(tmp_path):
     ]
     one = run_sweep([*common, f"paths.runs_dir={tmp_path / 'a'}", "executor.n_jobs=1"], quiet=True)
     two = run_sweep([*common, f"paths.runs_dir={tmp_path / 'b'}", "executor.n_jobs=2"], quiet=True)
-    assert one.errors == two.errors == 0
+    for report in (one, two):
+        with Ledger(report.run_dir, create=False) as ledger:
+            errors = [r["error"] for r in ledger.records() if r["status"] == "error"]
+        assert not errors, errors[0]
     assert one.ran == two.ran == 4
     a, b = _results(tmp_path / "a" / "real"), _results(tmp_path / "b" / "real")
     assert a == b

@@ -1,0 +1,66 @@
+"""`navtuner collect`: batch data and best values into runs/<collect.name>/, resumably."""
+
+from __future__ import annotations
+
+import shlex
+from typing import Annotated
+
+import typer
+
+
+def register(app: typer.Typer) -> None:
+    app.command(
+        "collect",
+        context_settings={"allow_extra_args": False, "ignore_unknown_options": True},
+    )(collect)
+
+
+def collect(
+    overrides: Annotated[
+        list[str] | None,
+        typer.Argument(
+            help="Hydra overrides, e.g. collect=paper|paper7d|smoke collect.runs=6 "
+            "collect.rhos=[0.75,1.5] collect.bins.max_depth=[1.5,3.0] executor.n_jobs=2 "
+            "executor=dask executor.address=tcp://HOST:8786."
+        ),
+    ] = None,
+    retry_errors: Annotated[
+        bool, typer.Option("--retry-errors", help="Run again the episodes recorded as errors.")
+    ] = False,
+    force: Annotated[
+        bool,
+        typer.Option(
+            "--force",
+            help="Replace a parameter's sweep recorded with a different config "
+            "(after the new one is validated).",
+        ),
+    ] = False,
+    quiet: Annotated[
+        bool, typer.Option("--quiet", "-q", help="No progress bar; only the summary lines.")
+    ] = False,
+) -> None:
+    """Collect batch data: sweep each parameter's bins per obstacle spacing rho.
+
+    Uniform-density mazes, tuner observations recorded every 2 s; writes
+    dataset.npz, best_values.json and the best-value curves (Fig. 4) under
+    runs/<collect.name>/. Finished episodes are skipped on rerun.
+    """
+    from navtuner_cli.learn.collect import run_collect
+
+    overrides = list(overrides or [])
+    flags = [
+        f
+        for f, on in (("--retry-errors", retry_errors), ("--force", force), ("--quiet", quiet))
+        if on
+    ]
+    command = shlex.join(["navtuner", "collect", *flags, *overrides])
+    report = run_collect(
+        overrides, force=force, retry_errors=retry_errors, quiet=quiet, command=command
+    )
+    typer.echo(report.summary())
+    if report.errors:
+        typer.echo(
+            f"{report.errors} episodes raised; their tracebacks are in the ledgers and sweep.log"
+            " files (rerun with --retry-errors)",
+            err=True,
+        )

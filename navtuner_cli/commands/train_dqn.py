@@ -1,0 +1,89 @@
+"""`navtuner train dqn`: branching Double-DQN training of a dqn tuner preset."""
+
+from __future__ import annotations
+
+import sys
+from typing import Annotated
+
+import typer
+
+
+def register(app: typer.Typer) -> None:
+    app.command("dqn")(dqn)
+
+
+def dqn(
+    overrides: Annotated[
+        list[str] | None,
+        typer.Argument(
+            help="Hydra overrides, e.g. tuner=dqn_7d tuner.dqn.rollouts=100 tuner.dqn.actors=2 seed=1"
+        ),
+    ] = None,
+    name: Annotated[
+        str | None,
+        typer.Option(help="Training name: writes runs/<name>/models/<tuner.name>/ (default train_<tuner.name>)."),
+    ] = None,
+    force: Annotated[
+        bool, typer.Option("--force", help="Discard a checkpoint of another config and start over.")
+    ] = False,
+    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar.")] = False,
+) -> None:
+    """Train a DQN tuner in the training maze; resumes from the last checkpoint if killed."""
+    from navtuner_cli.learn.train_dqn import prepare, train
+
+    overrides = list(overrides or [])
+    if not any(o.split("=", 1)[0].lstrip("+~") == "tuner" for o in overrides):
+        overrides.insert(0, "tuner=dqn_2d_scratch")
+    setup = prepare(overrides, name=name)
+    total = setup.spec.tuner.dqn.rollouts
+    progress, task = _progress(quiet, setup.spec.tuner.name, total)
+
+    def on_rollout(row: dict, summary: dict) -> None:
+        if progress is not None:
+            progress.update(
+                task, completed=int(row["rollout"]), sr=row["sr_window"], eps=row["epsilon"]
+            )
+
+    try:
+        if progress is not None:
+            progress.start()
+        result = train(setup, force=force, on_rollout=on_rollout)
+    finally:
+        if progress is not None:
+            progress.stop()
+    resumed = f", resumed at {result.resumed_from}" if result.resumed_from else ""
+    typer.echo(
+        f"trained {setup.spec.tuner.name}: {result.rollouts} rollouts{resumed} in "
+        f"{result.wall_time:.1f} s; SR (last {min(50, result.rollouts)}) {result.sr_window:.2f}, "
+        f"epsilon {result.epsilon:.3f}; model {result.model_path}"
+    )
+
+
+def _progress(quiet: bool, label: str, total: int):
+    if quiet:
+        return None, None
+    from rich.console import Console
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TextColumn,
+        TimeElapsedColumn,
+        TimeRemainingColumn,
+    )
+
+    console = Console(file=sys.stderr)
+    if not console.is_terminal:
+        return None, None
+    progress = Progress(
+        TextColumn("[bold]{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TextColumn("SR {task.fields[sr]}"),
+        TextColumn("eps {task.fields[eps]}"),
+        TimeElapsedColumn(),
+        TimeRemainingColumn(),
+        console=console,
+    )
+    task = progress.add_task(label, total=total, sr="-", eps="-")
+    return progress, task

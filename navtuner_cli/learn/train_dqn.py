@@ -1,0 +1,446 @@
+"""DQN training: the learner loop of `navtuner train dqn`.
+
+Rollouts run in batches of `tuner.dqn.actors` parallel actor processes (joblib
+loky; in-process for one actor). Each actor gets the policy snapshot taken
+before its batch, the learner's environment-step count (epsilon continues from
+there) and its own seeds, both drawn from SeedSequence([seed, rollout index]),
+so a training is reproducible for a fixed actor count. Between batches the
+learner stores the transitions in rollout order and takes its gradient steps
+(one per `train_every` transitions once `learning_starts` are stored).
+
+Training episodes (REFERENCE sections 3, 6): the training maze (layout 0) with
+the non-uniform obstacle density at 100 % of the obstacles, a
+`tuner.dqn.episode_timeout` limit (600 s) and the `tuner.dqn.no_progress_timeout`
+cut-off: a rollout whose navigation-function distance to the goal has not
+fallen by 0.5 m for that long ends as `stuck`, a failure (-1000) of its own.
+Overrides given by the user come after these and win.
+
+Warm start (tuner.init=warm): the first `warm_rollouts` rollouts are driven by
+the best-value curves at the robot's true local density (the oracle's choice);
+their decisions label the states with the expert bins, the learner takes
+large-margin imitation steps on those labels instead of TD steps, and the
+transitions also fill the replay buffer. RL follows. Epsilon counts every
+environment step, so RL starts at the epsilon the warm phase decayed to.
+
+Outputs, in runs/<name>/models/<tuner.name>/ (name defaults to train_<tuner.name>):
+- model.pt: the greedy policy the dqn tuner loads (no replay buffer);
+- train_state.pt: agent, optimiser, replay buffer, labels and counters, written
+  (atomically) every `checkpoint_every` rollouts and at the end: a rerun of the
+  same config resumes from it; another config under the same name is refused
+  unless forced;
+- train_log.csv: one row per rollout (rollout, steps, return, outcome, success,
+  sr_window, epsilon, loss, lr); rows past the last checkpoint are dropped on
+  resume, as those rollouts run again;
+- train_curves.png: return, success rate over the window, epsilon and loss.
+
+The config hash leaves out `rollouts`, `checkpoint_every` and `actors`, so a
+finished training can be extended, or resumed with another actor count.
+"""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import math
+import os
+import tempfile
+import time
+from collections import Counter, deque
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from navtuner_cli import params as P
+from navtuner_cli.errors import NavTunerError
+from navtuner_cli.spec import EpisodeSpec
+
+# Fixed parts of a training episode, before the user's overrides.
+TRAIN_WORLD = ("world=maze", "world.layout=0", "obstacles=nonuniform", "obstacles.fraction=1.0")
+SR_WINDOW = 50  # rollouts in the logged success rate
+LOG_COLUMNS = ("rollout", "steps", "return", "outcome", "success", "sr_window", "epsilon", "loss", "lr")
+MODEL_FILE = "model.pt"
+STATE_FILE = "train_state.pt"
+LOG_FILE = "train_log.csv"
+CURVES_FILE = "train_curves.png"
+# Not part of the config hash: they change how long or how wide, not what is learnt.
+_UNHASHED = ("rollouts", "checkpoint_every", "actors")
+
+
+@dataclass
+class TrainSetup:
+    """A composed, validated training: the base rollout spec and where it writes."""
+
+    spec: EpisodeSpec  # rollout spec; its seed is the training seed
+    name: str
+    out_dir: Path
+    config_hash: str
+    expert_table: dict | None  # best values (warm start), else None
+
+    @property
+    def n_obs(self) -> int:
+        if self.spec.tuner.observation == "egocircle":
+            return int(self.spec.planner.egocircle_bins)
+        return int(self.spec.sensor.rays)
+
+
+@dataclass
+class TrainSummary:
+    out_dir: Path
+    model_path: Path
+    log_path: Path
+    curves_path: Path | None
+    rollouts: int  # total after this call
+    resumed_from: int  # rollouts already done when this call started
+    wall_time: float  # [s]
+    sr_window: float
+    epsilon: float
+    outcomes: dict = field(default_factory=dict)  # of this call's rollouts
+    mean_sim_time: float = float("nan")  # [s] per rollout of this call
+    mean_steps: float = float("nan")
+
+
+def prepare(overrides=(), name: str | None = None) -> TrainSetup:
+    """Compose and validate a training config; nothing is written."""
+    from navtuner_cli.config import check_sweep_name, compose, episode_spec, runs_dir
+    from navtuner_cli.learn import checkpoint
+    from navtuner_cli.tuners.registry import check_spec
+
+    cfg = compose([*TRAIN_WORLD, *overrides])
+    spec = episode_spec(cfg)
+    tuner = check_spec(spec.tuner)
+    if tuner.kind != "dqn":
+        raise NavTunerError(
+            f"navtuner train dqn needs a dqn tuner (tuner=dqn_2d_scratch, dqn_2d_warm, dqn_7d), "
+            f"got tuner={tuner.name} of kind {tuner.kind!r}"
+        )
+    d = tuner.dqn
+    for key, value, ok in (
+        ("rollouts", d.rollouts, d.rollouts >= 1),
+        ("actors", d.actors, d.actors >= 1),
+        ("checkpoint_every", d.checkpoint_every, d.checkpoint_every >= 1),
+        ("train_every", d.train_every, d.train_every >= 1),
+        ("warm_rollouts", d.warm_rollouts, d.warm_rollouts >= 0),
+        ("episode_timeout", d.episode_timeout, d.episode_timeout > 0),
+        ("no_progress_timeout", d.no_progress_timeout, d.no_progress_timeout >= 0),
+    ):
+        if not ok:
+            raise NavTunerError(f"tuner.dqn.{key}={value} is out of range")
+    spec = dataclasses.replace(
+        spec,
+        episode=dataclasses.replace(
+            spec.episode,
+            timeout=float(d.episode_timeout),
+            no_progress_timeout=float(d.no_progress_timeout),
+            record_trace=False,
+        ),
+    )
+    name = check_sweep_name(name or f"train_{tuner.name}")
+    runs = runs_dir(cfg)
+    table = None
+    if tuner.init == "warm" and d.warm_rollouts > 0:
+        from navtuner_cli.tuners.lookup import best_values_path
+        from navtuner_cli.tuners.oracle import read_best_values
+
+        table = read_best_values(best_values_path(tuner, runs))
+    hashed = spec.to_dict()
+    hashed["tuner"]["model"] = ""
+    for key in _UNHASHED:
+        hashed["tuner"]["dqn"].pop(key)
+    config_hash = checkpoint.config_hash({"spec": hashed, "expert": table})
+    return TrainSetup(spec, name, runs / name / "models" / tuner.name, config_hash, table)
+
+
+def rollout_seeds(train_seed: int, index: int) -> tuple[int, int]:
+    """(episode seed, exploration seed) of rollout `index` (0-based)."""
+    a, b = np.random.SeedSequence([int(train_seed), int(index)]).generate_state(2)
+    return int(a) % (2**31), int(b)
+
+
+class LabelSet:
+    """Ring buffer of (model input, expert bins) pairs for the warm start."""
+
+    def __init__(self, capacity: int, n_in: int, n_branches: int):
+        self.x = np.zeros((capacity, n_in), np.float32)
+        self.idx = np.zeros((capacity, n_branches), np.int64)
+        self.capacity, self.size, self.pos = int(capacity), 0, 0
+
+    def extend(self, x: np.ndarray, idx: np.ndarray) -> None:
+        for j in range(len(x)):
+            self.x[self.pos], self.idx[self.pos] = x[j], idx[j]
+            self.pos = (self.pos + 1) % self.capacity
+            self.size = min(self.size + 1, self.capacity)
+
+    def sample(self, rng: np.random.Generator, n: int) -> tuple[np.ndarray, np.ndarray]:
+        j = rng.integers(0, self.size, size=int(n))
+        return self.x[j], self.idx[j]
+
+    def state_dict(self) -> dict:
+        return {"x": self.x[: self.size].copy(), "idx": self.idx[: self.size].copy(), "pos": self.pos}
+
+    def load_state_dict(self, state: dict) -> None:
+        n = len(np.asarray(state["idx"]))
+        self.x[:n], self.idx[:n] = np.asarray(state["x"]), np.asarray(state["idx"])
+        self.size, self.pos = n, int(state["pos"])
+
+
+class Trainer:
+    """The learner: agent, replay buffer, expert labels, log and checkpoints."""
+
+    def __init__(self, setup: TrainSetup, force: bool = False):
+        from navtuner_cli.learn.dqn import DQNAgent
+
+        self.setup = setup
+        spec = setup.spec
+        self.cfg = spec.tuner.dqn
+        self.names = P.space(spec.tuner.space)
+        self.out = setup.out_dir
+        self.state_path, self.model_path = self.out / STATE_FILE, self.out / MODEL_FILE
+        self.log_path = self.out / LOG_FILE
+        self.agent = DQNAgent(
+            spec.tuner.arch,
+            setup.n_obs,
+            self.names,
+            self.cfg,
+            hidden=spec.tuner.hidden,
+            circular=spec.tuner.observation == "egocircle",
+            seed=spec.seed,
+        )
+        self.labels = LabelSet(self.cfg.buffer_size, self.agent.n_in, len(self.names))
+        self.rows: list[dict] = []
+        if force:
+            for f in (self.state_path, self.model_path, self.log_path, self.out / CURVES_FILE):
+                f.unlink(missing_ok=True)
+        if self.state_path.is_file():
+            self._resume()
+        self._write_log(self.rows)
+        self.recent = deque((int(r["success"]) for r in self.rows[-SR_WINDOW:]), maxlen=SR_WINDOW)
+
+    # ------------------------------------------------------------ state
+
+    def _resume(self) -> None:
+        from navtuner_cli.learn import checkpoint
+
+        state, meta = checkpoint.load(self.state_path, {"kind": "dqn"})
+        if meta.get("config_hash") != self.setup.config_hash:
+            raise NavTunerError(
+                f"{self.out} holds a training with another config (hash {meta.get('config_hash')}, "
+                f"this one {self.setup.config_hash}); use --force to restart it or another --name"
+            )
+        try:
+            self.agent.load_state_dict(state["agent"])
+            self.labels.load_state_dict(state["labels"])
+        except (KeyError, RuntimeError, ValueError) as exc:
+            first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+            raise NavTunerError(f"cannot resume from {self.state_path}: {first}") from None
+        self.rows = _read_log(self.log_path)[: self.agent.rollouts]
+        if len(self.rows) != self.agent.rollouts:
+            raise NavTunerError(
+                f"{self.log_path} holds {len(self.rows)} rollouts, the checkpoint "
+                f"{self.agent.rollouts}; use --force to restart"
+            )
+
+    def checkpoint(self) -> None:
+        from navtuner_cli.learn import checkpoint
+
+        spec = self.setup.spec
+        meta = {"config_hash": self.setup.config_hash, "train_name": self.setup.name}
+        space, obs = spec.tuner.space, spec.tuner.observation
+        # The log first: a kill between the two files leaves rows the state
+        # will drop on resume, never a state without its rows.
+        self._flush_log()
+        state = {"agent": self.agent.state_dict(include_buffer=True), "labels": self.labels.state_dict()}
+        checkpoint.save(self.state_path, state, self.agent.metadata(space, obs, **meta))
+        self.agent.save(self.model_path, space, obs, include_buffer=False, **meta)
+
+    def _write_log(self, rows: list[dict]) -> None:
+        self.out.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{LOG_FILE}.", suffix=".tmp", dir=self.out)
+        with os.fdopen(fd, "w", newline="") as fh:
+            w = csv.DictWriter(fh, fieldnames=LOG_COLUMNS)
+            w.writeheader()
+            w.writerows(rows)
+        os.chmod(tmp, 0o644)  # mkstemp's 0600 would hide the log from other readers
+        os.replace(tmp, self.log_path)
+        self._log = open(self.log_path, "a", newline="")  # noqa: SIM115 - kept open for appends
+        self._writer = csv.DictWriter(self._log, fieldnames=LOG_COLUMNS)
+
+    def _flush_log(self) -> None:
+        self._log.flush()
+        os.fsync(self._log.fileno())
+
+    def close(self) -> None:
+        self._log.close()
+
+    # ------------------------------------------------------------ learning
+
+    def learn(self, out: dict, warm: bool) -> list[float]:
+        """Store one rollout's transitions and take the gradient steps due; their losses."""
+        agent, cfg, t = self.agent, self.cfg, out["transitions"]
+        losses = []
+        n = len(t["rewards"])
+        if warm:
+            self.labels.extend(t["obs"], out["labels"])
+            for j in range(n):
+                agent.buffer.add(t["obs"][j], t["actions"][j], t["rewards"][j], t["next_obs"][j], t["dones"][j])
+                agent.env_steps += 1
+                if agent.env_steps % cfg.train_every == 0:
+                    x, idx = self.labels.sample(agent.buffer.rng, cfg.batch_size)
+                    losses.append(agent.imitation_update(x, idx)["losses/imitation"])
+            return losses
+        for j in range(n):
+            m = agent.observe(t["obs"][j], t["actions"][j], t["rewards"][j], t["next_obs"][j], t["dones"][j])
+            if m is not None:
+                losses.append(m["losses/td_loss"])
+        return losses
+
+    def record(self, summary: dict, losses: list[float]) -> dict:
+        self.recent.append(int(summary["success"]))
+        row = {
+            "rollout": self.agent.rollouts,
+            "steps": summary["steps"],
+            "return": f"{summary['return']:.3f}",
+            "outcome": summary["outcome"],
+            "success": summary["success"],
+            "sr_window": f"{sum(self.recent) / len(self.recent):.3f}",
+            "epsilon": f"{self.agent.epsilon():.5f}",
+            "loss": f"{float(np.mean(losses)):.6g}" if losses else "",
+            "lr": f"{self.agent.optimizer.param_groups[0]['lr']:g}",
+        }
+        self.rows.append(row)
+        self._writer.writerow(row)
+        return row
+
+
+def train(
+    setup: TrainSetup,
+    force: bool = False,
+    on_rollout: Callable[[dict, dict], None] | None = None,
+    plot: bool = True,
+) -> TrainSummary:
+    """Train (or resume) `setup`; `on_rollout(row, summary)` after each rollout."""
+    import torch
+
+    from navtuner_cli.learn.rollout import rollout
+
+    t0 = time.perf_counter()
+    trainer = Trainer(setup, force)
+    agent, cfg, spec = trainer.agent, trainer.cfg, setup.spec
+    start = agent.rollouts
+    total = int(cfg.rollouts)
+    warm_n = int(cfg.warm_rollouts) if setup.expert_table is not None else 0
+    base = spec.to_dict()
+    sims, steps, outcomes = [], [], Counter()
+    pool = None
+    torch.set_num_threads(1)
+    try:
+        if cfg.actors > 1 and total - start > 1:
+            from joblib import Parallel
+
+            pool = Parallel(n_jobs=int(cfg.actors), backend="loky", inner_max_num_threads=1)
+            pool.__enter__()
+        while agent.rollouts < total:
+            i0 = agent.rollouts
+            # Batches never straddle a checkpoint or the end of the warm phase,
+            # so a resumed training runs the batches an uninterrupted one would.
+            n = min(cfg.actors, total - i0, cfg.checkpoint_every - i0 % cfg.checkpoint_every)
+            if i0 < warm_n:
+                n = min(n, warm_n - i0)
+            policy, step0 = agent.policy_state(), agent.env_steps
+            jobs = []
+            for i in range(i0, i0 + n):
+                ep_seed, ex_seed = rollout_seeds(spec.seed, i)
+                d = {**base, "seed": ep_seed}
+                warm = i < warm_n
+                jobs.append((d, policy, step0, ex_seed, setup.expert_table if warm else None, warm))
+            if pool is not None and n > 1:
+                from joblib import delayed
+
+                results = pool(delayed(rollout)(*j) for j in jobs)
+            else:
+                results = [rollout(*j) for j in jobs]
+            for i, out in zip(range(i0, i0 + n), results, strict=True):
+                losses = trainer.learn(out, i < warm_n)
+                agent.rollouts = i + 1
+                s = out["summary"]
+                row = trainer.record(s, losses)
+                sims.append(s["time"])
+                steps.append(s["steps"])
+                outcomes[s["outcome"]] += 1
+                if agent.rollouts % cfg.checkpoint_every == 0 or agent.rollouts == total:
+                    trainer.checkpoint()
+                if on_rollout is not None:
+                    on_rollout(row, s)
+        if start >= total and not trainer.model_path.is_file():
+            trainer.checkpoint()
+    finally:
+        if pool is not None:
+            pool.__exit__(None, None, None)
+        trainer.close()
+    curves = None
+    if plot and trainer.rows:
+        curves = plot_curves(trainer.rows, setup.out_dir / CURVES_FILE, setup.spec.tuner.name)
+    last = trainer.rows[-1] if trainer.rows else {}
+    return TrainSummary(
+        out_dir=setup.out_dir,
+        model_path=trainer.model_path,
+        log_path=trainer.log_path,
+        curves_path=curves,
+        rollouts=agent.rollouts,
+        resumed_from=start,
+        wall_time=time.perf_counter() - t0,
+        sr_window=float(last.get("sr_window", "nan")),
+        epsilon=agent.epsilon(),
+        outcomes=dict(outcomes),
+        mean_sim_time=float(np.mean(sims)) if sims else math.nan,
+        mean_steps=float(np.mean(steps)) if steps else math.nan,
+    )
+
+
+def _read_log(path: Path) -> list[dict]:
+    if not path.is_file():
+        return []
+    with open(path, newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    if rows and set(rows[0]) != set(LOG_COLUMNS):
+        raise NavTunerError(f"{path} is not a training log (columns {sorted(rows[0])})")
+    return rows
+
+
+def plot_curves(rows: list[dict], path: Path, title: str = "") -> Path:
+    """Return, success rate over the window, epsilon and loss per rollout, to a PNG."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    def col(name):
+        return np.array([float(r[name]) if r[name] != "" else np.nan for r in rows])
+
+    x = col("rollout")
+    ret = col("return")
+    k = min(SR_WINDOW, len(ret))
+    smooth = np.convolve(ret, np.ones(k) / k, mode="valid")
+    fig, axes = plt.subplots(4, 1, figsize=(7, 9), sharex=True)
+    axes[0].plot(x, ret, ".", ms=2, alpha=0.4, label="per rollout")
+    axes[0].plot(x[k - 1 :], smooth, lw=1.5, label=f"mean of {k}")
+    axes[0].set_ylabel("return")
+    axes[0].legend(loc="lower right", fontsize=8)
+    axes[1].plot(x, col("sr_window"))
+    axes[1].set_ylabel(f"SR (last {SR_WINDOW})")
+    axes[1].set_ylim(-0.02, 1.02)
+    axes[2].plot(x, col("epsilon"))
+    axes[2].set_ylabel("epsilon")
+    loss = col("loss")
+    axes[3].plot(x, loss)
+    axes[3].set_ylabel("loss")
+    if np.nanmin(loss, initial=np.inf) > 0:
+        axes[3].set_yscale("log")
+    axes[3].set_xlabel("rollout")
+    fig.suptitle(title)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
