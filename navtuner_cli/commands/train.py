@@ -18,11 +18,5 @@ TRAINERS = ("train_supervised", "train_dqn")
 
 def register(root: typer.Typer) -> None:
     for name in TRAINERS:
-        try:
-            module = importlib.import_module(f"navtuner_cli.commands.{name}")
-        except ModuleNotFoundError as exc:
-            if exc.name != f"navtuner_cli.commands.{name}":
-                raise
-            continue
-        module.register(app)
+        importlib.import_module(f"navtuner_cli.commands.{name}").register(app)
     root.add_typer(app, name="train")

@@ -310,6 +310,7 @@ class Trainer:
         }
         self.rows.append(row)
         self._writer.writerow(row)
+        self._log.flush()  # readable while training runs
         return row
 
 

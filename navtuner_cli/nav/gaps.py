@@ -69,6 +69,22 @@ def inflate(ranges, radius, inflation):
     width = 2.0 * np.pi / n
     out = ranges.copy()
     r2 = inflation * inflation
+    # The widest occluded half-width decides how far the trig tables reach; the
+    # tables hold exactly the values sin(q * width), cos(q * width) that the
+    # per-offset evaluation would compute.
+    hmax = 0
+    for i in range(n):
+        d = ranges[i]
+        if inflation < d < radius:
+            h = int(np.arcsin(inflation / d) / width) + 1
+            if h > hmax:
+                hmax = h
+    sin_t = np.empty(2 * hmax + 1)
+    cos_t = np.empty(2 * hmax + 1)
+    for q in range(-hmax, hmax + 1):
+        delta = q * width
+        sin_t[q + hmax] = np.sin(delta)
+        cos_t[q + hmax] = np.cos(delta)
     for i in range(n):
         d = ranges[i]
         if d >= radius:
@@ -76,99 +92,148 @@ def inflate(ranges, radius, inflation):
         if d <= inflation:
             # The robot is inside this obstacle's disk: the whole half plane is blocked.
             h = n // 4
-            for q in range(-h, h + 1):
-                out[(i + q) % n] = 0.0
+            j = (i - h) % n
+            for _ in range(2 * h + 1):
+                out[j] = 0.0
+                j += 1
+                if j == n:
+                    j = 0
             continue
         half = np.arcsin(inflation / d)
         h = int(half / width) + 1
+        # Every candidate range is at least d - inflation (the disk's nearest point),
+        # so bins already at or below that bound (less a margin far above rounding
+        # error) cannot change and are skipped without the square root.
+        bound = d - inflation - 1e-9
+        j = (i - h) % n
         for q in range(-h, h + 1):
-            delta = q * width
-            sd = d * np.sin(delta)
-            disc = r2 - sd * sd
-            if disc < 0.0:
-                continue
-            t = d * np.cos(delta) - np.sqrt(disc)
-            if t < 0.0:
-                t = 0.0
-            j = (i + q) % n
-            if t < out[j]:
-                out[j] = t
+            cur = out[j]
+            if cur > bound:
+                sd = d * sin_t[q + hmax]
+                disc = r2 - sd * sd
+                if disc >= 0.0:
+                    t = d * cos_t[q + hmax] - np.sqrt(disc)
+                    if t < 0.0:
+                        t = 0.0
+                    if t < cur:
+                        out[j] = t
+            j += 1
+            if j == n:
+                j = 0
     return out
 
 
-def find_gaps(
-    ranges: np.ndarray, radius: float, inflation: float, max_width: float = 0.5 * np.pi
-) -> list[Gap]:
-    ranges = np.minimum(np.asarray(ranges, dtype=float), float(radius))
-    n = ranges.shape[0]
-    if not np.any(ranges < radius):
-        return []
-    inf = inflate(np.ascontiguousarray(ranges), float(radius), float(inflation))
-    free = inf >= radius - 1e-9
-    nxt = np.roll(inf, -1)
-    free_n = np.roll(free, -1)
-    jump = np.abs(nxt - inf) >= 2.0 * inflation
+@njit(cache=True)
+def _segment(inf, radius, inflation, max_bins):
+    """Steps 2-4 of the module docstring on the inflated ranges: per gap its right
+    bin, width [bins], kind (0 free, 1 pocket, 2 merged), goal bin and the inflated
+    range there. Empty arrays when there is no gap."""
+    n = inf.shape[0]
+    none = np.zeros(0, dtype=np.int64)
+    free = np.empty(n, dtype=np.bool_)
+    for i in range(n):
+        free[i] = inf[i] >= radius - 1e-9
     # event j: a side between bin j and bin j + 1
-    events = np.flatnonzero((free != free_n) | (~free & ~free_n & jump))
-    if events.size == 0:
-        return []
-    m = events.size
-    starts = (events + 1) % n
-    ends = np.roll(events, -1)  # last bin of each arc (inclusive)
-    is_open = np.zeros(m, dtype=bool)
-    kinds = []
+    events = np.empty(n, dtype=np.int64)
+    m = 0
+    for j in range(n):
+        k = j + 1 if j + 1 < n else 0
+        if free[j] != free[k] or (
+            not free[j] and not free[k] and np.abs(inf[k] - inf[j]) >= 2.0 * inflation
+        ):
+            events[m] = j
+            m += 1
+    if m == 0:
+        return none, none, none, none, np.zeros(0)
+    starts = np.empty(m, dtype=np.int64)
+    ends = np.empty(m, dtype=np.int64)
+    kinds = np.empty(m, dtype=np.int64)
+    is_open = np.zeros(m, dtype=np.bool_)
+    n_open = 0
     for a in range(m):
-        s, e = starts[a], ends[a]
+        s = (events[a] + 1) % n
+        e = events[(a + 1) % m]
+        starts[a] = s
+        ends[a] = e
         if free[s]:
             is_open[a] = True
-            kinds.append("free")
-            continue
-        ls, rs = (s - 1) % n, (e + 1) % n
-        left_ok = free[ls] or inf[ls] <= inf[s] - 2.0 * inflation
-        right_ok = free[rs] or inf[rs] <= inf[e] - 2.0 * inflation
-        is_open[a] = left_ok and right_ok and not (free[ls] and free[rs])
-        kinds.append("pocket")
-    if not is_open.any():
-        return []
-    # Merge runs of consecutive open arcs (circularly).
-    if is_open.all():
-        groups = [list(range(m))]
-        full = True
+            kinds[a] = 0
+        else:
+            ls = (s - 1) % n
+            rs = (e + 1) % n
+            left_ok = free[ls] or inf[ls] <= inf[s] - 2.0 * inflation
+            right_ok = free[rs] or inf[rs] <= inf[e] - 2.0 * inflation
+            is_open[a] = left_ok and right_ok and not (free[ls] and free[rs])
+            kinds[a] = 1
+        if is_open[a]:
+            n_open += 1
+    if n_open == 0:
+        return none, none, none, none, np.zeros(0)
+    # Runs of consecutive open arcs (circularly): (first arc, number of arcs).
+    g_first = np.empty(m, dtype=np.int64)
+    g_len = np.empty(m, dtype=np.int64)
+    n_groups = 0
+    full = n_open == m
+    if full:
+        g_first[0] = 0
+        g_len[0] = m
+        n_groups = 1
     else:
-        full = False
-        first = int(np.flatnonzero(~is_open)[0])
-        order = [(first + 1 + q) % m for q in range(m)]
-        groups, cur = [], []
-        for a in order:
+        first = 0
+        while is_open[first]:
+            first += 1
+        cur = 0
+        for q in range(m):
+            a = (first + 1 + q) % m
             if is_open[a]:
-                cur.append(a)
-            elif cur:
-                groups.append(cur)
-                cur = []
-        if cur:
-            groups.append(cur)
-    max_bins = max(int(round(max_width / (2.0 * np.pi / n))), 1)
-    pieces = []
-    for g in groups:
-        right = int(starts[g[0]])
-        left = (right - 1) % n if full else int(ends[g[-1]])
+                if cur == 0:
+                    g_first[n_groups] = a
+                cur += 1
+            elif cur > 0:
+                g_len[n_groups] = cur
+                n_groups += 1
+                cur = 0
+        if cur > 0:
+            g_len[n_groups] = cur
+            n_groups += 1
+    # Split wide groups into equal pieces (edges rounded as numpy's linspace + round).
+    p_right = np.empty(n, dtype=np.int64)
+    p_width = np.empty(n, dtype=np.int64)
+    p_kind = np.empty(n, dtype=np.int64)
+    n_pieces = 0
+    for g in range(n_groups):
+        a0 = g_first[g]
+        right = starts[a0]
+        if full:
+            left = (right - 1) % n
+        else:
+            left = ends[(a0 + g_len[g] - 1) % m]
         width = (left - right) % n + 1
-        kind = kinds[g[0]] if len(g) == 1 else "merged"
+        kind = kinds[a0] if g_len[g] == 1 else 2
         parts = -(-width // max_bins)
-        edges = np.linspace(0, width, parts + 1).round().astype(int)
+        step = width / parts
+        prev = 0
         for q in range(parts):
-            pieces.append(((right + edges[q]) % n, edges[q + 1] - edges[q], kind))
-    gaps = []
-    for right, width, kind in pieces:
-        left = (right + width - 1) % n
-        bins = (right + np.arange(width)) % n
-        vals = inf[bins]
-        best = vals.max()
-        at_max = vals >= best - 1e-9
+            nxt = width if q + 1 == parts else int(np.rint((q + 1) * step + 0.0))
+            p_right[n_pieces] = (right + prev) % n
+            p_width[n_pieces] = nxt - prev
+            p_kind[n_pieces] = kind
+            n_pieces += 1
+            prev = nxt
+    goal_bin = np.empty(n_pieces, dtype=np.int64)
+    best_val = np.empty(n_pieces)
+    for p in range(n_pieces):
+        right = p_right[p]
+        width = p_width[p]
+        best = -np.inf
+        for q in range(width):
+            v = inf[(right + q) % n]
+            if v > best:
+                best = v
         # middle of the longest run of maximal bins
         run_start, run_len, best_start, best_len = 0, 0, 0, 0
         for q in range(width):
-            if at_max[q]:
+            if inf[(right + q) % n] >= best - 1e-9:
                 if run_len == 0:
                     run_start = q
                 run_len += 1
@@ -176,19 +241,43 @@ def find_gaps(
                     best_start, best_len = run_start, run_len
             else:
                 run_len = 0
-        gb = int(bins[best_start + best_len // 2])
+        goal_bin[p] = (right + best_start + best_len // 2) % n
+        best_val[p] = best
+    return p_right[:n_pieces], p_width[:n_pieces], p_kind[:n_pieces], goal_bin, best_val
+
+
+_KINDS = ("free", "pocket", "merged")
+
+
+def find_gaps(
+    ranges: np.ndarray, radius: float, inflation: float, max_width: float = 0.5 * np.pi
+) -> list[Gap]:
+    ranges = np.minimum(np.asarray(ranges, dtype=float), float(radius))
+    n = ranges.shape[0]
+    if not (ranges < radius).any():
+        return []
+    inf = inflate(np.ascontiguousarray(ranges), float(radius), float(inflation))
+    max_bins = max(int(round(max_width / (2.0 * np.pi / n))), 1)
+    rights, widths, kinds, goal_bins, bests = _segment(
+        inf, float(radius), float(inflation), max_bins
+    )
+    gaps = []
+    cos, sin = np.cos, np.sin
+    for right, width, kind, gb, best in zip(
+        rights.tolist(), widths.tolist(), kinds.tolist(), goal_bins.tolist(), bests.tolist()
+    ):
+        left = (right + width - 1) % n
         ang = -np.pi + (gb + 0.5) * 2.0 * np.pi / n
         dist = max(best - 0.5 * inflation, 0.0)
-        goal = np.array([dist * np.cos(ang), dist * np.sin(ang)])
         gaps.append(
             Gap(
-                left=int(left),
-                right=int(right),
-                goal=goal,
+                left=left,
+                right=right,
+                goal=np.array([dist * cos(ang), dist * sin(ang)]),
                 goal_bin=gb,
                 left_point=_point(ranges, (left + 1) % n, n),
                 right_point=_point(ranges, (right - 1) % n, n),
-                kind=kind,
+                kind=_KINDS[kind],
                 n_bins=n,
             )
         )
@@ -197,4 +286,5 @@ def find_gaps(
 
 def _point(ranges: np.ndarray, b: int, n: int) -> np.ndarray:
     a = -np.pi + (b + 0.5) * 2.0 * np.pi / n
-    return np.array([ranges[b] * np.cos(a), ranges[b] * np.sin(a)])
+    r = float(ranges[b])
+    return np.array([r * np.cos(a), r * np.sin(a)])
