@@ -149,7 +149,7 @@ def episode_row(record: dict, run: str) -> dict:
 # faster than `Ledger.records()` (5000 episodes with 1500-sample paths: 1.1 s
 # vs 11 s). Any SQLite without the JSON functions falls back to records().
 _FAST_QUERY = (
-    "SELECT key, status, axes, spec, json_remove(result, '$.path', '$.param_trace'),"
+    "SELECT key, status, axes, spec, json_remove(result, '$.path', '$.param_trace', '$.extra.samples'),"
     " error, finished_at, host FROM episodes ORDER BY finished_at, key"
 )
 

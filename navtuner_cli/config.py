@@ -175,6 +175,19 @@ def load_spec(overrides: list[str] | tuple[str, ...] = ()) -> EpisodeSpec:
     return episode_spec(compose(overrides))
 
 
+def with_tuner_files(spec: EpisodeSpec, runs: Path | str) -> EpisodeSpec:
+    """`spec` with the files its tuner reads (trained model, best values) as absolute
+    paths, the newest under `runs` where the config leaves them empty: episodes then
+    record which files they used, and workers elsewhere need no lookup. A missing file
+    is a one-line error here, before anything runs."""
+    import dataclasses
+
+    from navtuner_cli.tuners.lookup import resolve
+
+    tuner = resolve(spec.tuner, runs)
+    return spec if tuner == spec.tuner else dataclasses.replace(spec, tuner=tuner)
+
+
 _SWEEP_NAME = re.compile(r"^[A-Za-z0-9_.-]+$")
 
 
@@ -198,6 +211,16 @@ def _one_line(exc: BaseException) -> str:
     key = next((ln for ln in lines[1:] if ln.startswith("full_key:")), "")
     if key and key.split(":", 1)[1].strip() and key.split(":", 1)[1].strip() not in head:
         head = f"{head} ({key})"
+    # Hydra lists a group's options on the lines after "Available options in 'G':".
+    for i, ln in enumerate(lines[1:], start=1):
+        if ln.startswith("Available options"):
+            options = []
+            for opt in lines[i + 1 :]:
+                if opt.startswith("Config search path"):
+                    break
+                options.append(opt)
+            head = f"{head}; choose one of: {', '.join(options)}"
+            break
     cause = exc.__cause__
     if cause is not None and str(cause).strip() and str(cause).strip() not in head:
         head = f"{head}: {str(cause).strip().splitlines()[0]}"

@@ -41,6 +41,7 @@ from navtuner_cli.config import (
     conf_dir,
     normalize_overrides,
     runs_dir,
+    with_tuner_files,
 )
 from navtuner_cli.errors import NavTunerError
 from navtuner_cli.experiment.executors import make_executor, resolve_fn
@@ -52,7 +53,7 @@ META_NAME = "meta.json"
 LOG_NAME = "sweep.log"
 HYDRA_DIR = ".hydra"
 # Sections that say where and how a sweep runs, not what it computes.
-_NOT_IDENTITY = ("executor", "paths", "hydra")
+_NOT_IDENTITY = ("executor", "paths", "hydra", "collect")
 
 
 @dataclass
@@ -131,6 +132,13 @@ def plan_sweep(
     if job_axes:
         cells = [dataclasses.replace(c, axes={**job_axes, **c.axes}) for c in cells]
     root = runs_dir(cfg)
+    resolved: dict = {}
+    for i, c in enumerate(cells):
+        k = repr(c.spec.tuner)
+        if k not in resolved:
+            resolved[k] = with_tuner_files(c.spec, root).tuner
+        if resolved[k] != c.spec.tuner:
+            cells[i] = dataclasses.replace(c, spec=dataclasses.replace(c.spec, tuner=resolved[k]))
     run_dir = Path(run_dir) if run_dir is not None else root / name
     check_writable(run_dir)
     h = config_hash(cfg)
