@@ -320,6 +320,18 @@ def finish(plan: CollectPlan, reports, wall: float) -> CollectReport:
             f"{P.SYMBOLS[p]} {table['parameters'][p]['best'][i]:g}" for p in table["parameters"]
         )
         lines.append(f"best values at rho {rho:g} m: {best}")
+    for p, entry in table["parameters"].items():
+        failed = sorted(
+            {c["rho"] for c in entry["candidates"]}
+            - {c["rho"] for c in entry["candidates"] if c["sr"] > 0}
+        )
+        if failed:
+            # Every bin tied at SR 0: the pick is the tie-break's smallest value, not a finding.
+            at = ", ".join(f"{r:g}" for r in failed)
+            lines.append(
+                f"warning: no {P.SYMBOLS[p]} bin succeeded at rho {at} m;"
+                " its best value there is the smallest bin"
+            )
     lines.append(f"best values -> {bv_path}; figure -> {fig_path} [{wall:.1f} s]")
     return CollectReport(
         name=plan.name,

@@ -69,7 +69,7 @@ def test_tiny_collect_outputs(tiny):
 def test_train_all_then_run_classifier_and_oracle(tiny, capsys):
     runs, _ = tiny
     run = runs / "tiny"
-    base = [f"paths.runs_dir={runs}", "collect.name=tiny", "tuner.supervised.epochs=2"]
+    base = [f"paths.runs_dir={runs}", "collect.name=tiny", "tuner.supervised.epochs=1"]
     code, out, err = _run(["train", "supervised", "-q", "--all", *base], capsys)
     assert code == 0, err
     lines = out.strip().splitlines()

@@ -245,6 +245,8 @@ def test_best_values_tie_break(crafted_run):
     assert report.table == table
     assert (runs / "crafted" / "best_values.png").stat().st_size > 1000
     assert "best values at rho 0.75 m: d_LA 3, f_GP 1" in report.summary()
+    assert "warning: no f_GP bin succeeded at rho 1.5 m" in report.summary()
+    assert "no d_LA bin" not in report.summary()
 
 
 def test_dataset_rows_match_episodes(crafted_run):
