@@ -127,6 +127,28 @@ def _update(xy, cnt, dx, dy, dth, scan_r, scan_a, range_min, range_max, max_rang
     return out_xy, out_r, out_cnt
 
 
+@njit(cache=True)
+def _gather(xy, r, sxy, sr, radius):
+    """Points closer than `radius`, bin by bin: a bin's stored points, then its static ones
+    (the order of boolean indexing on the two arrays concatenated along the slot axis)."""
+    n_bins, k = r.shape
+    ks = sr.shape[1]
+    out = np.empty((n_bins * (k + ks), 2))
+    m = 0
+    for b in range(n_bins):
+        for q in range(k):
+            if r[b, q] < radius:
+                out[m, 0] = xy[b, q, 0]
+                out[m, 1] = xy[b, q, 1]
+                m += 1
+        for q in range(ks):
+            if sr[b, q] < radius:
+                out[m, 0] = sxy[b, q, 0]
+                out[m, 1] = sxy[b, q, 1]
+                m += 1
+    return out[:m]
+
+
 class EgoCircle:
     """Polar obstacle memory in the robot frame (see the module docstring)."""
 
@@ -147,6 +169,7 @@ class EgoCircle:
         self.bin_angles = -np.pi + (np.arange(self.n_bins) + 0.5) * self.bin_width
         self._cos = np.cos(self.bin_angles)
         self._sin = np.sin(self.bin_angles)
+        self._no_static = (np.zeros((self.n_bins, 0, 2)), np.zeros((self.n_bins, 0)))
         self.reset()
 
     def reset(self) -> None:
@@ -203,14 +226,6 @@ class EgoCircle:
         _insert(pts[:, 0], pts[:, 1], self.n_bins, self.points_per_bin, self.max_range, xy, r, cnt)
         self._static = (xy, r)
 
-    def _merged(self):
-        if self._static is None:
-            return self._xy, self._r
-        return (
-            np.concatenate([self._xy, self._static[0]], axis=1),
-            np.concatenate([self._r, self._static[1]], axis=1),
-        )
-
     def min_ranges(self) -> np.ndarray:
         """(n_bins,) nearest stored range per bin, inf where a bin is empty [m]."""
         return self._r[:, 0].copy()
@@ -222,8 +237,11 @@ class EgoCircle:
 
     def points(self, radius: float) -> np.ndarray:
         """(M, 2) stored points (robot frame) closer than `radius`."""
-        xy, r = self._merged()
-        return xy[r < float(radius)]
+        if self._static is None:
+            sxy, sr = self._no_static
+        else:
+            sxy, sr = self._static
+        return _gather(self._xy, self._r, sxy, sr, float(radius))
 
     def observation(self) -> np.ndarray:
         """(n_bins,) min(range, max_range) / max_range in [0, 1]; independent of d_LA."""

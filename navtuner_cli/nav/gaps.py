@@ -246,45 +246,63 @@ def _segment(inf, radius, inflation, max_bins):
     return p_right[:n_pieces], p_width[:n_pieces], p_kind[:n_pieces], goal_bin, best_val
 
 
+@njit(cache=True)
+def _find(ranges, radius, inflation, max_bins):
+    """`find_gaps` on clipped ranges, as arrays: left, right, goal bin, kind, goal (G, 2),
+    left and right side points (G, 2)."""
+    n = ranges.shape[0]
+    inf = inflate(ranges, radius, inflation)
+    rights, widths, kinds, goal_bins, bests = _segment(inf, radius, inflation, max_bins)
+    g = rights.shape[0]
+    lefts = np.empty(g, dtype=np.int64)
+    goals = np.empty((g, 2))
+    left_pts = np.empty((g, 2))
+    right_pts = np.empty((g, 2))
+    for k in range(g):
+        lefts[k] = (rights[k] + widths[k] - 1) % n
+        ang = -np.pi + (goal_bins[k] + 0.5) * 2.0 * np.pi / n
+        dist = max(bests[k] - 0.5 * inflation, 0.0)
+        goals[k, 0] = dist * np.cos(ang)
+        goals[k, 1] = dist * np.sin(ang)
+        # the obstacle points just outside each side
+        b = (lefts[k] + 1) % n
+        a = -np.pi + (b + 0.5) * 2.0 * np.pi / n
+        left_pts[k, 0] = ranges[b] * np.cos(a)
+        left_pts[k, 1] = ranges[b] * np.sin(a)
+        b = (rights[k] - 1) % n
+        a = -np.pi + (b + 0.5) * 2.0 * np.pi / n
+        right_pts[k, 0] = ranges[b] * np.cos(a)
+        right_pts[k, 1] = ranges[b] * np.sin(a)
+    return lefts, rights, goal_bins, kinds, goals, left_pts, right_pts
+
+
 _KINDS = ("free", "pocket", "merged")
 
 
 def find_gaps(
     ranges: np.ndarray, radius: float, inflation: float, max_width: float = 0.5 * np.pi
 ) -> list[Gap]:
-    ranges = np.minimum(np.asarray(ranges, dtype=float), float(radius))
+    radius = float(radius)
+    ranges = np.minimum(np.asarray(ranges, dtype=float), radius)
     n = ranges.shape[0]
     if not (ranges < radius).any():
         return []
-    inf = inflate(np.ascontiguousarray(ranges), float(radius), float(inflation))
     max_bins = max(int(round(max_width / (2.0 * np.pi / n))), 1)
-    rights, widths, kinds, goal_bins, bests = _segment(
-        inf, float(radius), float(inflation), max_bins
+    lefts, rights, goal_bins, kinds, goals, left_pts, right_pts = _find(
+        np.ascontiguousarray(ranges), radius, float(inflation), max_bins
     )
-    gaps = []
-    cos, sin = np.cos, np.sin
-    for right, width, kind, gb, best in zip(
-        rights.tolist(), widths.tolist(), kinds.tolist(), goal_bins.tolist(), bests.tolist()
-    ):
-        left = (right + width - 1) % n
-        ang = -np.pi + (gb + 0.5) * 2.0 * np.pi / n
-        dist = max(best - 0.5 * inflation, 0.0)
-        gaps.append(
-            Gap(
-                left=left,
-                right=right,
-                goal=np.array([dist * cos(ang), dist * sin(ang)]),
-                goal_bin=gb,
-                left_point=_point(ranges, (left + 1) % n, n),
-                right_point=_point(ranges, (right - 1) % n, n),
-                kind=_KINDS[kind],
-                n_bins=n,
-            )
+    return [
+        Gap(
+            left=left,
+            right=right,
+            goal=goals[k],
+            goal_bin=gb,
+            left_point=left_pts[k],
+            right_point=right_pts[k],
+            kind=_KINDS[kind],
+            n_bins=n,
         )
-    return gaps
-
-
-def _point(ranges: np.ndarray, b: int, n: int) -> np.ndarray:
-    a = -np.pi + (b + 0.5) * 2.0 * np.pi / n
-    r = float(ranges[b])
-    return np.array([r * np.cos(a), r * np.sin(a)])
+        for k, (left, right, gb, kind) in enumerate(
+            zip(lefts.tolist(), rights.tolist(), goal_bins.tolist(), kinds.tolist(), strict=True)
+        )
+    ]

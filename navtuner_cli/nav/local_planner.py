@@ -52,6 +52,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+from numba import njit
 
 from navtuner_cli.nav import _teb
 from navtuner_cli.nav.egocircle import EgoCircle
@@ -81,42 +82,186 @@ class LocalResult:
 def _to_robot(pose: np.ndarray, xy: np.ndarray) -> np.ndarray:
     c, s = np.cos(pose[2]), np.sin(pose[2])
     d = np.asarray(xy, dtype=float) - pose[:2]
-    return np.stack([c * d[..., 0] + s * d[..., 1], -s * d[..., 0] + c * d[..., 1]], axis=-1)
+    out = np.empty(d.shape)
+    out[..., 0] = c * d[..., 0] + s * d[..., 1]
+    out[..., 1] = -s * d[..., 0] + c * d[..., 1]
+    return out
 
 
-def _to_world(pose: np.ndarray, xy: np.ndarray) -> np.ndarray:
-    c, s = np.cos(pose[2]), np.sin(pose[2])
-    return np.stack(
-        [pose[0] + c * xy[..., 0] - s * xy[..., 1], pose[1] + s * xy[..., 0] + c * xy[..., 1]],
-        axis=-1,
-    )
+@njit(cache=True)
+def _path_ahead(path, px, py, c, s, radius):
+    """Index of the path point nearest (px, py); the robot-frame polyline from the robot
+    (the origin) along the path from there, up to and including its first point at
+    least `radius` from the robot (the rest cannot reach the cut at the egocircle);
+    and that point's index in the polyline (-1 if the path ends inside).
+    `c`, `s`: cosine and sine of the robot heading."""
+    m = path.shape[0]
+    i_r = 0
+    best = np.inf
+    for i in range(m):
+        d = np.hypot(path[i, 0] - px, path[i, 1] - py)
+        if d < best:
+            best = d
+            i_r = i
+    out = np.empty((m - i_r + 1, 2))
+    out[0, 0] = 0.0
+    out[0, 1] = 0.0
+    k = 1
+    cut = -1
+    for i in range(i_r, m):
+        dx = path[i, 0] - px
+        dy = path[i, 1] - py
+        x = c * dx + s * dy
+        y = -s * dx + c * dy
+        out[k, 0] = x
+        out[k, 1] = y
+        k += 1
+        if np.hypot(x, y) >= radius:
+            cut = k - 1
+            break
+    return i_r, out[:k], cut
 
 
-def _resample(poly: np.ndarray, spacing: float, max_poses: int) -> np.ndarray:
+@njit(cache=True)
+def _points_to_robot(xy, x0, y0, c, s):
+    """`_to_robot` of (K, 2) points, `c`, `s` the cosine and sine of the robot heading."""
+    out = np.empty((xy.shape[0], 2))
+    for i in range(xy.shape[0]):
+        dx = xy[i, 0] - x0
+        dy = xy[i, 1] - y0
+        out[i, 0] = c * dx + s * dy
+        out[i, 1] = -s * dx + c * dy
+    return out
+
+
+@njit(cache=True)
+def _points_to_world(xy, x0, y0, c, s):
+    """World coordinates of (K, 2) robot-frame points."""
+    out = np.empty((xy.shape[0], 2))
+    for i in range(xy.shape[0]):
+        out[i, 0] = x0 + c * xy[i, 0] - s * xy[i, 1]
+        out[i, 1] = y0 + s * xy[i, 0] + c * xy[i, 1]
+    return out
+
+
+@njit(cache=True)
+def _class_pairs(ang, bounds, n_bins, width, margin):
+    """(class, gap) index pairs: the previous goal at angle ang[class] falls in the gap's
+    arc (bounds[gap] = right, left bin) widened by `margin` bins on each side."""
+    m = ang.shape[0] * bounds.shape[0]
+    ci = np.empty(m, dtype=np.int64)
+    gi = np.empty(m, dtype=np.int64)
+    p = 0
+    for c in range(ang.shape[0]):
+        b = min(int((ang[c] + np.pi) / width), n_bins - 1)
+        for k in range(bounds.shape[0]):
+            right = bounds[k, 0]
+            span = (bounds[k, 1] - right) % n_bins + 2 * margin
+            if (b - right + margin) % n_bins <= span:
+                ci[p] = c
+                gi[p] = k
+                p += 1
+    return ci[:p], gi[:p]
+
+
+@njit(cache=True)
+def _seed_gap_bands(bands, n, goals, spacing):
+    """Gap seeds (rows 1..): straight lines from the robot to each gap goal."""
+    P = bands.shape[1]
+    for g in range(goals.shape[0]):
+        gx = goals[g, 0]
+        gy = goals[g, 1]
+        cnt = np.int64(np.ceil(np.hypot(gx, gy) / spacing - 1e-9)) + 1
+        cnt = min(max(cnt, 2), P)
+        for q in range(P):
+            f = min(q / (cnt - 1.0), 1.0)
+            bands[g + 1, q, 0] = f * gx
+            bands[g + 1, q, 1] = f * gy
+        n[g + 1] = cnt
+
+
+@njit(cache=True)
+def _world_poses(bands, th, x0, y0, yaw, c, s):
+    """(C, P, 3) world poses of robot-frame bands with headings `th` (rel. to yaw)."""
+    C, P = th.shape
+    out = np.empty((C, P, 3))
+    for k in range(C):
+        for i in range(P):
+            x = bands[k, i, 0]
+            y = bands[k, i, 1]
+            out[k, i, 0] = x0 + c * x - s * y
+            out[k, i, 1] = y0 + s * x + c * y
+            out[k, i, 2] = yaw + th[k, i]
+    return out
+
+
+@njit(cache=True)
+def _interp(x, xp, fp):
+    """np.interp for increasing `x` inside [xp[0], xp[-1]], with numpy's arithmetic
+    (the segment with xp[j] <= x < xp[j + 1], exact at the knots)."""
+    out = np.empty(x.shape[0])
+    m = xp.shape[0]
+    j = 0
+    for i in range(x.shape[0]):
+        v = x[i]
+        while j + 1 < m and xp[j + 1] <= v:
+            j += 1
+        if j == m - 1 or xp[j] == v:
+            out[i] = fp[j]
+            continue
+        slope = (fp[j + 1] - fp[j]) / (xp[j + 1] - xp[j])
+        r = slope * (v - xp[j]) + fp[j]
+        if np.isnan(r):
+            r = slope * (v - xp[j + 1]) + fp[j + 1]
+            if np.isnan(r) and fp[j] == fp[j + 1]:
+                r = fp[j]
+        out[i] = r
+    return out
+
+
+@njit(cache=True)
+def _resample(poly, spacing, max_poses):
     """Poses evenly spaced along a polyline (first and last kept)."""
-    seg = np.hypot(*np.diff(poly, axis=0).T)
-    cum = np.concatenate([[0.0], np.cumsum(seg)])
-    length = cum[-1]
-    count = int(min(max(int(np.ceil(length / spacing - 1e-9)) + 1, 2), max_poses))
-    s = np.linspace(0.0, length, count)
-    return np.stack([np.interp(s, cum, poly[:, 0]), np.interp(s, cum, poly[:, 1])], axis=1)
+    m = poly.shape[0]
+    cum = np.empty(m)
+    cum[0] = 0.0
+    for i in range(1, m):
+        cum[i] = cum[i - 1] + np.hypot(poly[i, 0] - poly[i - 1, 0], poly[i, 1] - poly[i - 1, 1])
+    length = cum[m - 1]
+    count = min(max(int(np.ceil(length / spacing - 1e-9)) + 1, 2), max_poses)
+    # np.linspace(0, length, count)
+    s = np.zeros(count)
+    if count > 1:
+        step = length / (count - 1)
+        for q in range(count):
+            s[q] = q * step
+        s[count - 1] = length
+    out = np.empty((count, 2))
+    out[:, 0] = _interp(s, cum, poly[:, 0].copy())
+    out[:, 1] = _interp(s, cum, poly[:, 1].copy())
+    return out
 
 
-def _cut_at_radius(path_r: np.ndarray, radius: float) -> np.ndarray:
-    """The prefix of a robot-frame polyline inside the circle, ended on the circle."""
-    r = np.hypot(path_r[:, 0], path_r[:, 1])
-    out = np.flatnonzero(r >= radius)
-    if out.size == 0:
+def _cut_at_radius(path_r: np.ndarray, radius: float, k: int | None = None) -> np.ndarray:
+    """The prefix of a robot-frame polyline inside the circle, ended on the circle
+    (`k`, if known: the index of its first point at least `radius` from the origin,
+    -1 if none)."""
+    if k is None:
+        r = np.hypot(path_r[:, 0], path_r[:, 1])
+        out = np.flatnonzero(r >= radius)
+        k = int(out[0]) if out.size else -1
+    if k < 0:
         return path_r
-    k = int(out[0])
     if k == 0:
-        return path_r[:1] * (radius / max(r[0], 1e-9))
+        return path_r[:1] * (radius / max(np.hypot(path_r[0, 0], path_r[0, 1]), 1e-9))
     a, b = path_r[k - 1], path_r[k]
     # the point where the segment a-b crosses the circle
     d = b - a
     qa, qb, qc = d @ d, 2 * a @ d, a @ a - radius * radius
     t = (-qb + np.sqrt(max(qb * qb - 4 * qa * qc, 0.0))) / (2 * qa) if qa > 0 else 0.0
-    return np.vstack([path_r[:k], a + min(max(t, 0.0), 1.0) * d])
+    out = path_r[: k + 1].copy()
+    out[k] = a + min(max(t, 0.0), 1.0) * d
+    return out
 
 
 class LocalPlanner:
@@ -138,48 +283,55 @@ class LocalPlanner:
 
     def reset(self) -> None:
         self._classes: list[tuple[int, np.ndarray]] = []  # (id, goal in world frame)
+        self._class_goals = np.zeros((0, 2))  # the same goals stacked
         self._current: int | None = None
         self._last_switch = -np.inf
         self._turn_dir = 0
 
     # -- candidate classes ------------------------------------------------------------
-    def _match_classes(self, pose: np.ndarray, gaps: list[Gap]) -> list[int]:
+    def _match_classes(
+        self, pose: np.ndarray, gaps: list[Gap], goals: np.ndarray, c: float, s: float
+    ) -> list[int]:
+        """Class ids of the gaps (`goals`: their (G, 2) robot-frame goals; `c`, `s`: the
+        cosine and sine of the robot heading)."""
         n_bins = gaps[0].n_bins if gaps else 512
-        width = 2 * np.pi / n_bins
         margin = int(self.spec.class_match_margin)
-        pairs = []
-        for cid, goal_w in self._classes:
-            g = _to_robot(pose, goal_w)
-            ang = np.arctan2(g[1], g[0])
-            b = min(int((ang + np.pi) / width), n_bins - 1)
-            for k, gap in enumerate(gaps):
-                if gap.contains(b, margin):
-                    ga = np.arctan2(gap.goal[1], gap.goal[0])
-                    pairs.append((abs(np.arctan2(np.sin(ga - ang), np.cos(ga - ang))), k, cid))
-        pairs.sort()
         ids = [-1] * len(gaps)
-        used = set()
-        for _, k, cid in pairs:
-            if ids[k] < 0 and cid not in used:
-                ids[k] = cid
-                used.add(cid)
+        if self._classes and gaps:
+            g = _points_to_robot(self._class_goals, pose[0], pose[1], c, s)
+            ang = np.arctan2(g[:, 1], g[:, 0])
+            bounds = np.array([(gap.right, gap.left) for gap in gaps], dtype=np.int64)
+            ci, k = _class_pairs(ang, bounds, n_bins, 2 * np.pi / n_bins, margin)
+            if ci.size:
+                dang = np.arctan2(goals[k, 1], goals[k, 0]) - ang[ci]
+                diff = np.abs(np.arctan2(np.sin(dang), np.cos(dang)))
+                cid = np.array([c for c, _ in self._classes])[ci]
+                used = set()
+                # nearest goal angle first (ties: lower gap index, then lower class id)
+                for q in np.lexsort((cid, k, diff)).tolist():
+                    kq, cq = int(k[q]), int(cid[q])
+                    if ids[kq] < 0 and cq not in used:
+                        ids[kq] = cq
+                        used.add(cq)
         for k in range(len(gaps)):
             if ids[k] < 0:
                 ids[k] = self._next_id
                 self._next_id += 1
-        self._classes = [(ids[k], _to_world(pose, gaps[k].goal)) for k in range(len(gaps))]
+        goals_w = _points_to_world(goals, pose[0], pose[1], c, s)
+        self._class_goals = goals_w
+        self._classes = list(zip(ids, goals_w, strict=True))
         return ids
 
     # -- global-plan candidate --------------------------------------------------------
-    def _global_seed(self, pose, global_path, goal, radius):
+    def _global_seed(self, pose, global_path, goal, radius, c, s):
         if global_path is None or len(global_path) < 2:
             poly = np.vstack([[0.0, 0.0], _to_robot(pose, np.asarray(goal, float)[:2])])
             return _cut_at_radius(poly, radius), None
-        path = np.asarray(global_path, dtype=float)[:, :2]
-        i_r = int(np.argmin(np.hypot(*(path - pose[:2]).T)))
-        ahead = _to_robot(pose, path[i_r:])
-        poly = _cut_at_radius(np.vstack([[0.0, 0.0], ahead]), radius)
-        return poly, i_r
+        path = np.ascontiguousarray(np.asarray(global_path, dtype=float)[:, :2])
+        i_r, poly, cut = _path_ahead(path, pose[0], pose[1], c, s, radius)
+        if radius <= 0.0:
+            cut = 0  # the robot itself lies outside such a circle
+        return _cut_at_radius(poly, radius, int(cut)), int(i_r)
 
     def _cost_to_go(self, ends_w, global_path, i_r, goal):
         if i_r is None:
@@ -215,8 +367,10 @@ class LocalPlanner:
         rb = self.robot
         pose = np.asarray(pose, dtype=float).reshape(3)
         radius = float(p.max_depth)
-        goal_r = _to_robot(pose, np.asarray(goal, dtype=float)[:2])
-        if np.hypot(*goal_r) <= sp.goal_tolerance:
+        c, s = float(np.cos(pose[2])), float(np.sin(pose[2]))
+        goal = np.asarray(goal, dtype=float)[:2]
+        dx, dy = float(goal[0] - pose[0]), float(goal[1] - pose[1])
+        if np.hypot(c * dx + s * dy, -s * dx + c * dy) <= sp.goal_tolerance:
             return self._empty(True, "goal reached")
         ranges = egocircle.ranges(radius)
         gaps = find_gaps(ranges, radius, rb.radius, sp.gap_max_width)
@@ -226,8 +380,9 @@ class LocalPlanner:
         sorted_pts, start, nx = _teb.build_hash(pts, half, cell)
 
         # seeds: index 0 = global-plan class, then one per gap
-        gseed, i_r = self._global_seed(pose, global_path, goal, radius)
-        gap_ids = self._match_classes(pose, gaps)
+        gseed, i_r = self._global_seed(pose, global_path, goal, radius, c, s)
+        goals = np.array([gap.goal for gap in gaps]).reshape(-1, 2)
+        gap_ids = self._match_classes(pose, gaps, goals, c, s)
         classes = [GLOBAL_CLASS] + gap_ids
         P = int(sp.max_band_poses)
         C = 1 + len(gaps)
@@ -235,18 +390,13 @@ class LocalPlanner:
         n = np.zeros(C, dtype=np.int64)
         if len(gseed) < 2 or np.hypot(*(gseed[-1] - gseed[0])) < 1e-6:
             gseed = np.array([[0.0, 0.0], [1e-3, 0.0]])
-        band = _resample(gseed, sp.band_spacing, P)
+        band = _resample(np.ascontiguousarray(gseed), float(sp.band_spacing), P)
         bands[0, : len(band)] = band
         n[0] = len(band)
         if gaps:
-            # gap seeds are straight lines from the robot to the gap goal
-            g = np.array([gap.goal for gap in gaps])
-            length = np.hypot(g[:, 0], g[:, 1])
-            cnt = np.clip(np.ceil(length / sp.band_spacing - 1e-9).astype(np.int64) + 1, 2, P)
-            frac = np.minimum(np.arange(P)[None, :] / (cnt[:, None] - 1.0), 1.0)
-            bands[1:] = frac[:, :, None] * g[:, None, :]
-            n[1:] = cnt
-        v0 = float(np.asarray(velocity, dtype=float).reshape(-1)[0])
+            _seed_gap_bands(bands, n, goals, float(sp.band_spacing))
+        vel = np.asarray(velocity, dtype=float).reshape(-1)
+        v0, w0 = float(vel[0]), float(vel[1])
         # TEB measures obstacle distances from the footprint model: with the
         # circular footprint, centre distances are offset by the robot radius.
         offset = rb.radius if sp.footprint_model == "circular" else 0.0
@@ -261,13 +411,19 @@ class LocalPlanner:
             bands, n, sorted_pts, start, nx, half, cell,
             v0, rb.max_v, rb.max_w, rb.acc_v, d_min, d_inf, sp.weight_obstacle, sp.weight_inflation,
         )  # fmt: skip
-        ends_w = _to_world(pose, bands[np.arange(C), n - 1])
-        ctg = self._cost_to_go(ends_w, global_path, i_r, goal)
+        world = _world_poses(bands, th, pose[0], pose[1], pose[2], c, s)
+        ends_w = world[np.arange(C), n - 1, :2]
         if cost_to_go is not None:
-            nav = np.asarray(cost_to_go(ends_w), dtype=float)
-            # An end on an inscribed cell has no field value: along-the-path estimate
-            # plus a detour allowance.
-            ctg = np.where(np.isfinite(nav), nav, ctg + sp.unreachable_end_penalty)
+            ctg = np.asarray(cost_to_go(ends_w), dtype=float)
+            off = ~np.isfinite(ctg)
+            if off.any():
+                # An end on an inscribed cell has no field value: along-the-path estimate
+                # plus a detour allowance (rows are independent: only those are computed).
+                ctg = ctg.copy()
+                est = self._cost_to_go(ends_w[off], global_path, i_r, goal)
+                ctg[off] = est + sp.unreachable_end_penalty
+        else:
+            ctg = self._cost_to_go(ends_w, global_path, i_r, goal)
         raw = T + sp.selection_obst_cost_scale * (obst + infl) + ctg / rb.max_v
 
         # selection (TEB homotopy-class planner)
@@ -287,8 +443,7 @@ class LocalPlanner:
         was_following = self._current is not None
         self._current = classes[best]
 
-        world = np.concatenate([_to_world(pose, bands), (pose[2] + th)[:, :, None]], axis=2)
-        cands = [world[c, : n[c]] for c in range(C)]
+        cands = [world[k, :m] for k, m in enumerate(n.tolist())]
         result = LocalResult(
             v=0.0, w=0.0, feasible=True, candidates=cands, costs=costs, selected=best,
             gaps=gaps, switched=switched and was_following, reason=reason, classes=classes,
@@ -304,7 +459,6 @@ class LocalPlanner:
             result.feasible = False
             result.reason = f"infeasible: pose {hit} of the selected trajectory collides"
             return result
-        w0 = float(np.asarray(velocity, dtype=float).reshape(-1)[1])
         result.v, result.w = self._command(bands[best], int(n[best]), dts[best, 0], v0, w0)
         return result
 
