@@ -18,6 +18,9 @@ turn_lookahead: 0.3
 turn_speed_floor: 0.2
 footprint_padding: 0.02
 footprint_model: point
+recovery_after: 1.0
+recovery_turn_rate: 0.75
+recovery_speed: 0.1
 # egoTEB-style local planner internals (navtuner_cli/nav/local_planner.py).
 egocircle_points_per_bin: 3
 gap_max_width: 1.5707963267948966

@@ -73,6 +73,8 @@ class Navigator:
         self.timers = NavTimers()
         self._last_plan_t = -np.inf
         self._force_replan = True
+        self._infeasible_since: float | None = None
+        self.recovery = ""  # "", "stop", "escape", "rotate": what the robot does instead
 
     def set_params(self, params: Params) -> None:
         """Apply new parameters; they take effect at the next cycle."""
@@ -116,10 +118,15 @@ class Navigator:
             cost_to_go=self.global_planner.cost_to_go if self.plan is not None else None,
         )  # fmt: skip
         tm["local_planner"] += time.perf_counter() - l0
+        v, w = local.v, local.w
         if not local.feasible:
             # A special event for the global planner: replan at the next cycle.
             self._force_replan = True
-        return NavStep(local.v, local.w, local, bool(reason), reason)
+            v, w, self.recovery = self._recover(t, local)
+        else:
+            self._infeasible_since = None
+            self.recovery = ""
+        return NavStep(v, w, local, bool(reason), reason)
 
     def _map_points(self, pose: np.ndarray) -> np.ndarray:
         """Robot-frame points on the free faces of the costmap's lethal cells within d_LA."""
@@ -139,13 +146,45 @@ class Navigator:
         return ""
 
     def _path_ahead(self) -> np.ndarray:
-        """The current path from the point nearest the robot on, minus the robot's own
-        footprint (the robot may stand in an inflated cell it is leaving)."""
+        """The part of the current path the local planner looks at: from the point
+        nearest the robot until it first leaves the look-ahead d_LA, minus the robot's
+        own footprint (the robot may stand in an inflated cell it is leaving). A
+        blockage further away waits for the periodic replan, so f_GP decides how soon
+        the global path reflects what the robot has sensed."""
         path = self.plan.path
         d = np.hypot(*(path - self._pose[:2]).T)
         i = int(np.argmin(d))
-        ahead = path[i:]
-        return ahead[np.hypot(*(ahead - self._pose[:2]).T) > 2.0 * self.robot.radius]
+        d = d[i:]
+        beyond = np.flatnonzero(d > self.params.max_depth)
+        end = int(beyond[0]) if beyond.size else len(d)
+        return path[i : i + end][d[:end] > 2.0 * self.robot.radius]
+
+    def _recover(self, t: float, local: LocalResult) -> tuple[float, float, str]:
+        """Commands while the local planner finds nothing feasible (move_base-style
+        recovery): back away when the footprint itself is too close to an obstacle
+        point; after `recovery_after` s without a feasible candidate, rotate in place so
+        the 60 deg sensor looks around and the egocircle and costmap refresh."""
+        if self._infeasible_since is None:
+            self._infeasible_since = t
+        near = self.robot.radius + self.planner_spec.footprint_padding
+        pts = self.egocircle.points(near + 0.1)
+        if len(pts):
+            r = np.hypot(pts[:, 0], pts[:, 1])
+            if r.min() < near:
+                # Leave along the direction away from the close points (weighted by
+                # nearness): drive if it lies ahead or behind, else turn in place
+                # (always safe for a round footprint) to bring an axis onto it.
+                u = -(pts / np.maximum(r, 1e-6)[:, None] ** 2).sum(axis=0)
+                a = float(np.arctan2(u[1], u[0]))
+                if abs(a) <= 0.25 * np.pi:
+                    return self.planner_spec.recovery_speed, 0.0, "escape"
+                if abs(a) >= 0.75 * np.pi:
+                    return float(self.robot.min_v), 0.0, "escape"
+                toward = a if abs(a) <= 0.5 * np.pi else a - np.sign(a) * np.pi
+                return 0.0, float(np.sign(toward) * self.planner_spec.recovery_turn_rate), "escape"
+        if t - self._infeasible_since >= self.planner_spec.recovery_after:
+            return 0.0, self.planner_spec.recovery_turn_rate, "rotate"
+        return 0.0, 0.0, "stop"
 
 
 @njit(cache=True)
