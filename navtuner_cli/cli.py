@@ -11,11 +11,24 @@ import sys
 from typing import Annotated
 
 import typer
+from typer.core import TyperGroup
 
 from navtuner_cli import __version__
 from navtuner_cli.errors import NavTunerError
 
+class _Group(TyperGroup):
+    """Root group: a user error anywhere below is one line on stderr and exit code 2."""
+
+    def invoke(self, ctx):
+        try:
+            return super().invoke(ctx)
+        except NavTunerError as exc:
+            typer.echo(f"error: {exc}", err=True)
+            raise typer.Exit(exc.exit_code) from None
+
+
 app = typer.Typer(
+    cls=_Group,
     name="navtuner",
     help="NavTuner: learn to tune a hierarchical navigation stack online, in simulation.",
     no_args_is_help=True,
