@@ -16,6 +16,7 @@ from typer.core import TyperGroup
 from navtuner_cli import __version__
 from navtuner_cli.errors import NavTunerError
 
+
 class _Group(TyperGroup):
     """Root group: a user error anywhere below is one line on stderr and exit code 2."""
 
