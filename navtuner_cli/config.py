@@ -7,6 +7,7 @@ unknown key or a wrong type fails with a one-line `NavTunerError` naming it.
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import re
 from dataclasses import dataclass, field
@@ -15,14 +16,7 @@ from typing import Any
 
 from navtuner_cli.errors import NavTunerError
 from navtuner_cli.spec import (
-    EpisodeSettings,
     EpisodeSpec,
-    ObstacleSpec,
-    PlannerSpec,
-    RobotSpec,
-    SensorSpec,
-    TunerSpec,
-    WorldSpec,
 )
 
 
@@ -65,19 +59,13 @@ class PathsSpec:
 
 
 @dataclass
-class NavTunerConfig:
-    world: WorldSpec = field(default_factory=WorldSpec)
-    obstacles: ObstacleSpec = field(default_factory=ObstacleSpec)
-    robot: RobotSpec = field(default_factory=RobotSpec)
-    sensor: SensorSpec = field(default_factory=SensorSpec)
-    planner: PlannerSpec = field(default_factory=PlannerSpec)
-    tuner: TunerSpec = field(default_factory=TunerSpec)
-    episode: EpisodeSettings = field(default_factory=EpisodeSettings)
+class NavTunerConfig(EpisodeSpec):
+    """The whole config: the episode sections plus orchestration."""
+
     executor: ExecutorSpec = field(default_factory=ExecutorSpec)
     sweep: SweepSpec = field(default_factory=SweepSpec)
     paths: PathsSpec = field(default_factory=PathsSpec)
     collect: CollectSpec = field(default_factory=CollectSpec)
-    seed: int = 0
 
 
 def conf_dir() -> Path:
@@ -159,16 +147,8 @@ def to_object(cfg) -> NavTunerConfig:
 def episode_spec(cfg) -> EpisodeSpec:
     """The episode part of a composed config as a plain `EpisodeSpec`."""
     obj = cfg if isinstance(cfg, NavTunerConfig) else to_object(cfg)
-    return EpisodeSpec(
-        world=obj.world,
-        obstacles=obj.obstacles,
-        robot=obj.robot,
-        sensor=obj.sensor,
-        planner=obj.planner,
-        tuner=obj.tuner,
-        episode=obj.episode,
-        seed=int(obj.seed),
-    )
+    parts = {f.name: getattr(obj, f.name) for f in dataclasses.fields(EpisodeSpec)}
+    return EpisodeSpec(**{**parts, "seed": int(obj.seed)})
 
 
 def load_spec(overrides: list[str] | tuple[str, ...] = ()) -> EpisodeSpec:
