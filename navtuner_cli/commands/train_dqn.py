@@ -2,10 +2,11 @@
 
 from __future__ import annotations
 
-import sys
 from typing import Annotated
 
 import typer
+
+from navtuner_cli.progress import progress_bar
 
 
 def register(app: typer.Typer) -> None:
@@ -45,8 +46,6 @@ def dqn(
             )
 
     try:
-        if progress is not None:
-            progress.start()
         result = train(setup, force=force, on_rollout=on_rollout)
     finally:
         if progress is not None:
@@ -60,30 +59,4 @@ def dqn(
 
 
 def _progress(quiet: bool, label: str, total: int):
-    if quiet:
-        return None, None
-    from rich.console import Console
-    from rich.progress import (
-        BarColumn,
-        MofNCompleteColumn,
-        Progress,
-        TextColumn,
-        TimeElapsedColumn,
-        TimeRemainingColumn,
-    )
-
-    console = Console(file=sys.stderr)
-    if not console.is_terminal:
-        return None, None
-    progress = Progress(
-        TextColumn("[bold]{task.description}"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        TextColumn("SR {task.fields[sr]}"),
-        TextColumn("eps {task.fields[eps]}"),
-        TimeElapsedColumn(),
-        TimeRemainingColumn(),
-        console=console,
-    )
-    task = progress.add_task(label, total=total, sr="-", eps="-")
-    return progress, task
+    return progress_bar(label, total, quiet, {"sr": "SR", "eps": "eps"})

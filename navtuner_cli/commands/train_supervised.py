@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import csv
 import os
-import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -30,6 +29,7 @@ from typing import Annotated
 import typer
 
 from navtuner_cli.errors import NavTunerError
+from navtuner_cli.progress import progress_bar
 
 SUPERVISED_PRESETS = (
     "classifier_linear",
@@ -275,23 +275,4 @@ def train_job(job: TrainJob, quiet: bool = False) -> str:
 
 
 def _progress(name: str, epochs: int, quiet: bool):
-    if quiet or epochs <= 0:
-        return None, None
-    from rich.console import Console
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
-
-    console = Console(file=sys.stderr)
-    if not console.is_terminal:
-        return None, None
-    progress = Progress(
-        TextColumn("[bold]{task.description}"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        TextColumn("train loss {task.fields[loss]}"),
-        TextColumn("val loss {task.fields[val]}"),
-        TimeElapsedColumn(),
-        console=console,
-    )
-    task = progress.add_task(name, total=epochs, loss="-", val="-")
-    progress.start()
-    return progress, task
+    return progress_bar(name, epochs, quiet, {"loss": "train loss", "val": "val loss"}, eta=False)

@@ -27,7 +27,6 @@ import re
 import shutil
 import sqlite3
 import subprocess
-import sys
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -47,6 +46,7 @@ from navtuner_cli.errors import NavTunerError
 from navtuner_cli.experiment.executors import make_executor, resolve_fn
 from navtuner_cli.experiment.grid import Cell, expand
 from navtuner_cli.experiment.ledger import LEDGER_NAME, Ledger
+from navtuner_cli.progress import progress_bar
 
 CONFIG_NAME = "config.yaml"
 META_NAME = "meta.json"
@@ -498,32 +498,7 @@ def _now() -> str:
 
 
 def _progress(plan: SweepPlan, quiet: bool, n: int):
-    if quiet or n == 0:
-        return None, None
-    from rich.console import Console
-    from rich.progress import (
-        BarColumn,
-        MofNCompleteColumn,
-        Progress,
-        TextColumn,
-        TimeElapsedColumn,
-        TimeRemainingColumn,
-    )
-
-    console = Console(file=sys.stderr)
-    if not console.is_terminal:
-        return None, None
-    progress = Progress(
-        TextColumn("[bold]{task.description}"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        TextColumn("SR {task.fields[sr]}"),
-        TextColumn("errors {task.fields[errors]}"),
-        TimeElapsedColumn(),
-        TextColumn("ETA"),
-        TimeRemainingColumn(),
-        console=console,
-    )
-    task = progress.add_task(plan.name, total=n, sr="-", errors=0)
-    progress.start()
+    progress, task = progress_bar(plan.name, n, quiet, {"sr": "SR", "errors": "errors"})
+    if progress is not None:
+        progress.update(task, errors=0)
     return progress, task
