@@ -28,6 +28,8 @@ Each `plan()` cycle:
    it); without one, or where the end lies on an inscribed cell, the distance to
    its nearest point on the global path ahead of the robot plus the path length
    remaining from there (plus `unreachable_end_penalty` in the second case).
+   The cost-to-go enters relative to the smallest among the candidates: TEB's
+   bands share one local goal, so its selection factors act on local costs only.
 4. Selection, as TEB's homotopy-class planner does it: the followed candidate's
    cost is multiplied by `selection_cost_hysteresis`; the global-plan class's by
    `selection_prefer_initial_plan`; the lowest cost wins, but a switch to another
@@ -424,6 +426,12 @@ class LocalPlanner:
                 ctg[off] = est + sp.unreachable_end_penalty
         else:
             ctg = self._cost_to_go(ends_w, global_path, i_r, goal)
+        # Progress is priced relative to the best-placed band end. TEB compares
+        # bands that share one local goal; adding the full cost-to-go (tens of
+        # seconds, nearly equal for every band) would make the multiplicative
+        # selection factors act on it and keep a candidate heading away from the
+        # goal selected for ever under hysteresis < 1.
+        ctg = ctg - ctg.min() if np.isfinite(ctg).any() else ctg
         raw = T + sp.selection_obst_cost_scale * (obst + infl) + ctg / rb.max_v
 
         # selection (TEB homotopy-class planner)
