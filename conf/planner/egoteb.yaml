@@ -18,6 +18,7 @@ turn_lookahead: 0.3
 turn_speed_floor: 0.2
 footprint_padding: 0.02
 footprint_model: point
+blocked_replan_range: -1.0
 recovery_after: 1.0
 recovery_turn_rate: 0.75
 recovery_speed: 0.1

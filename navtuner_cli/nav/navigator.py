@@ -141,9 +141,19 @@ class Navigator:
             return "infeasible" if self.plan is not None else "period"
         if t - self._last_plan_t >= 1.0 / self.params.planner_frequency - 1e-9:
             return "period"
-        if map_changed and self.costmap.is_blocked(self._path_ahead()):
+        if (
+            map_changed
+            and self._blocked_range() > 0
+            and self.costmap.is_blocked(self._path_ahead())
+        ):
             return "blocked"
         return ""
+
+    def _blocked_range(self) -> float:
+        """How far along the path a new obstacle forces an immediate replan [m]:
+        `planner.blocked_replan_range`, or d_LA when that is negative."""
+        r = float(self.planner_spec.blocked_replan_range)
+        return float(self.params.max_depth) if r < 0 else r
 
     def _path_ahead(self) -> np.ndarray:
         """The part of the current path the local planner looks at: from the point
@@ -155,7 +165,7 @@ class Navigator:
         d = np.hypot(*(path - self._pose[:2]).T)
         i = int(np.argmin(d))
         d = d[i:]
-        beyond = np.flatnonzero(d > self.params.max_depth)
+        beyond = np.flatnonzero(d > self._blocked_range())
         end = int(beyond[0]) if beyond.size else len(d)
         return path[i : i + end][d[:end] > 2.0 * self.robot.radius]
 

@@ -38,7 +38,9 @@ def test_boundary_points_lie_on_the_free_faces_of_lethal_cells():
 def test_boundary_points_are_robot_frame_and_clipped_to_the_radius():
     grid = _room([(40, 60)])  # cell centre (3.025, 2.025)
     near = _boundary_points(grid.data, 0.0, 0.0, 0.05, 2.025, 2.025, np.pi / 2, 1.5)
-    assert near == pytest.approx(np.array([[0.0, -1.0]]))  # the robot faces +y: the cell is on its right
+    assert near == pytest.approx(
+        np.array([[0.0, -1.0]])
+    )  # the robot faces +y: the cell is on its right
     assert len(_boundary_points(grid.data, 0.0, 0.0, 0.05, 0.0, 0.0, 0.0, 1.5)) == 0
 
 
@@ -87,3 +89,16 @@ def test_set_params_reaches_the_local_planner():
     new = Params(max_depth=1.5, inflation_dist=0.8)
     nav.set_params(new)
     assert nav.params == new and nav.local_planner.params == new
+
+
+def test_blocked_replan_range_zero_disables_the_event():
+    import dataclasses
+
+    nav = Navigator(
+        _room(), (3.8, 0.5), dataclasses.replace(PlannerSpec(), blocked_replan_range=0.0),
+        RobotSpec(), Params(max_depth=1.0, planner_frequency=1 / 16), range_max=5.5,
+    )  # fmt: skip
+    pose, angles = np.array([0.3, 0.5, 0.0]), np.array([-0.1, 0.0, 0.1])
+    assert nav.step(0.0, pose, np.zeros(2), np.full(3, 6.5), angles).replanned
+    near = np.array([6.5, 0.6, 6.5])
+    assert nav.step(0.2, pose, np.zeros(2), near, angles).replan_reason == ""
