@@ -119,7 +119,8 @@ def compose(
 
 
 def normalize_overrides(overrides: list[str] | tuple[str, ...]) -> list[str]:
-    """Let `sweep.axes={...}` and `sweep.axes.KEY=[...]` add axes.
+    """Let `sweep.axes={...}` and `sweep.axes.KEY=[...]` add axes, and
+    `tuner.params.NAME=VALUE` set a fixed tuner's parameter.
 
     Hydra merges a dict override into the existing (struct) dict, so a plain
     override could not introduce a new axis; the force-add form merges the given
@@ -129,6 +130,9 @@ def normalize_overrides(overrides: list[str] | tuple[str, ...]) -> list[str]:
     out = []
     for ov in overrides:
         if ov.startswith("sweep.axes=") or ov.startswith("sweep.axes."):
+            ov = "++" + ov
+        elif ov.startswith("tuner.params."):
+            # The fixed tuner's overrides live in a free dict: add or replace a key.
             ov = "++" + ov
         out.append(ov)
     return out

@@ -62,3 +62,10 @@ def test_bad_override_is_one_line_naming_the_key(override, names):
     with pytest.raises(NavTunerError) as err:
         compose([override])
     assert names in str(err.value) and "\n" not in str(err.value)
+
+
+def test_fixed_tuner_parameters_set_without_a_plus():
+    from navtuner_cli.config import load_spec
+
+    spec = load_spec(["tuner.params.max_depth=1.5", "tuner.params.planner_frequency=0.25"])
+    assert spec.tuner.params == {"max_depth": 1.5, "planner_frequency": 0.25}
