@@ -163,11 +163,13 @@ def with_tuner_files(spec: EpisodeSpec, runs: Path | str) -> EpisodeSpec:
     """`spec` with the files its tuner reads (trained model, best values) as absolute
     paths, the newest under `runs` where the config leaves them empty: episodes then
     record which files they used, and workers elsewhere need no lookup. A missing file
-    is a one-line error here, before anything runs."""
+    or a bad fixed-tuner parameter is a one-line error here, before anything runs."""
     import dataclasses
 
+    from navtuner_cli.params import from_mapping
     from navtuner_cli.tuners.lookup import resolve
 
+    from_mapping(dict(spec.tuner.params))  # refuse unknown names / off-range values now
     tuner = resolve(spec.tuner, runs)
     return spec if tuner == spec.tuner else dataclasses.replace(spec, tuner=tuner)
 

@@ -53,3 +53,11 @@ def test_unwritable_plot_path_writes_nothing(tmp_path):
     r = runner.invoke(app, ["run", *QUICK, "--plot", str(target)])
     assert r.exit_code == 2 and "does not exist" in r.stderr
     assert not target.parent.exists()
+
+
+def test_sweep_refuses_a_bad_fixed_parameter_before_writing(tmp_path):
+    r = runner.invoke(
+        app, ["sweep", f"paths.runs_dir={tmp_path}", "sweep.name=bad", "tuner.params.max_depth=9"]
+    )
+    assert r.exit_code == 2 and "max_depth" in r.stderr
+    assert not (tmp_path / "bad").exists()
