@@ -120,19 +120,12 @@ def _pop(hk, hn, pos, size):
 
 
 @njit(cache=True)
-def dijkstra_field(c, nx, ny, w, res, goal, field, hk, hn, pos):
-    """Exact cost-to-goal of every cell into `field` (inf where unreachable).
-
-    Returns the number of expanded cells."""
-    field[:] = np.inf
-    if not c[goal] < np.inf:
-        return 0
-    field[goal] = 0.0
-    size = _push(hk, hn, pos, 0, goal, 0.0)
-    expanded = 0
+def _propagate(c, nx, ny, w, res, field, hk, hn, pos, size):
+    """Dijkstra relaxation from the cells already on the heap; returns the pops."""
+    popped = 0
     while size > 0:
         u, size = _pop(hk, hn, pos, size)
-        expanded += 1
+        popped += 1
         fu = field[u]
         for k in range(8):
             v, e = _edge(c, nx, ny, u, k, w, res)
@@ -142,7 +135,20 @@ def dijkstra_field(c, nx, ny, w, res, goal, field, hk, hn, pos):
             if nd < field[v]:
                 field[v] = nd
                 size = _push(hk, hn, pos, size, v, nd)
-    return expanded
+    return popped
+
+
+@njit(cache=True)
+def dijkstra_field(c, nx, ny, w, res, goal, field, hk, hn, pos):
+    """Exact cost-to-goal of every cell into `field` (inf where unreachable).
+
+    Returns the number of expanded cells."""
+    field[:] = np.inf
+    if not c[goal] < np.inf:
+        return 0
+    field[goal] = 0.0
+    size = _push(hk, hn, pos, 0, goal, 0.0)
+    return _propagate(c, nx, ny, w, res, field, hk, hn, pos, size)
 
 
 @njit(cache=True)
@@ -167,20 +173,7 @@ def repair_field(c, nx, ny, w, res, field, y0, y1, x0, x1, hk, hn, pos):
             if best < field[u]:
                 field[u] = best
                 size = _push(hk, hn, pos, size, u, best)
-    relaxed = 0
-    while size > 0:
-        u, size = _pop(hk, hn, pos, size)
-        relaxed += 1
-        fu = field[u]
-        for k in range(8):
-            v, e = _edge(c, nx, ny, u, k, w, res)
-            if v < 0:
-                continue
-            nd = fu + e
-            if nd < field[v]:
-                field[v] = nd
-                size = _push(hk, hn, pos, size, v, nd)
-    return relaxed
+    return _propagate(c, nx, ny, w, res, field, hk, hn, pos, size)
 
 
 @njit(cache=True, inline="always")
