@@ -14,6 +14,7 @@ to what the physics engine and the contact shortcut need:
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Iterable, Sequence
 
@@ -129,13 +130,21 @@ def _box_triangles(x0, y0, x1, y1, z0, z1, caps=True):
 
 
 def _prism_triangles(cx, cy, r_out, sides, z0, z1, caps=True):
+    v, f = _prism_template(float(r_out), int(sides), float(z0), float(z1), bool(caps))
+    # Adding the centre to a template centred on 0 gives the same floats as
+    # building the ring around (cx, cy) directly: cx + r cos(a) == r cos(a) + cx.
+    return v + np.array([cx, cy, 0.0]), f
+
+
+@functools.lru_cache(maxsize=64)
+def _prism_template(r_out, sides, z0, z1, caps):
     a = 2.0 * np.pi * np.arange(sides) / sides
-    ring = np.column_stack([cx + r_out * np.cos(a), cy + r_out * np.sin(a)])
+    ring = np.column_stack([r_out * np.cos(a), r_out * np.sin(a)])
     v = np.vstack(
         [
             np.column_stack([ring, np.full(sides, z0)]),
             np.column_stack([ring, np.full(sides, z1)]),
-            [[cx, cy, z0], [cx, cy, z1]],
+            [[0.0, 0.0, z0], [0.0, 0.0, z1]],
         ]
     )
     k = np.arange(sides)
@@ -146,8 +155,12 @@ def _prism_triangles(cx, cy, r_out, sides, z0, z1, caps=True):
     top = np.column_stack([np.full(sides, ct), sides + k, sides + k1])
     bottom = np.column_stack([np.full(sides, cb), k1, k])
     if not caps:
-        return v[: 2 * sides], np.vstack([side_a, side_b])
-    return v, np.vstack([side_a, side_b, top, bottom])
+        v, f = v[: 2 * sides], np.vstack([side_a, side_b])
+    else:
+        f = np.vstack([side_a, side_b, top, bottom])
+    v.setflags(write=False)
+    f.setflags(write=False)
+    return v, f
 
 
 def obstacle_footprint(ob: Obstacle, tol: float = 0.01) -> tuple[str, tuple]:
