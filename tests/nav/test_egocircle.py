@@ -1,23 +1,14 @@
 import numpy as np
 
 from navtuner_cli.nav.egocircle import EgoCircle
+from navtuner_cli.nav.synthetic import cylinder_scan as _scan
 
 FOV = np.deg2rad(60.0)
 ANGLES = -0.5 * FOV + (np.arange(128) + 0.5) * (FOV / 128)
 
 
 def cylinder_scan(pose, obstacles, angles=ANGLES, range_max=5.5):
-    a = pose[2] + angles
-    dx, dy = np.cos(a), np.sin(a)
-    r = np.full(len(a), range_max + 1.0)
-    for cx, cy, rad in obstacles:
-        ox, oy = cx - pose[0], cy - pose[1]
-        proj = ox * dx + oy * dy
-        disc = rad * rad - (ox * ox + oy * oy - proj**2)
-        t = proj - np.sqrt(np.maximum(disc, 0.0))
-        r = np.where((disc >= 0) & (t > 0), np.minimum(r, t), r)
-    r[r > range_max] = range_max + 1.0
-    return r
+    return _scan(pose, obstacles, angles, range_max)
 
 
 def bin_of(eg, angle):

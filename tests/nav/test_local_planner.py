@@ -2,26 +2,13 @@ import numpy as np
 
 from navtuner_cli.nav.egocircle import EgoCircle
 from navtuner_cli.nav.local_planner import GLOBAL_CLASS, LocalPlanner
+from navtuner_cli.nav.synthetic import cylinder_scan
 from navtuner_cli.params import Params
 from navtuner_cli.spec import PlannerSpec, RobotSpec
 
 FOV = np.deg2rad(60.0)
 ANGLES = -0.5 * FOV + (np.arange(128) + 0.5) * (FOV / 128)
 ALL = -np.pi + (np.arange(1024) + 0.5) * 2 * np.pi / 1024
-
-
-def cylinder_scan(pose, obstacles, angles, range_max=5.5):
-    a = pose[2] + angles
-    dx, dy = np.cos(a), np.sin(a)
-    r = np.full(len(a), range_max + 1.0)
-    for cx, cy, rad in obstacles:
-        ox, oy = cx - pose[0], cy - pose[1]
-        proj = ox * dx + oy * dy
-        disc = rad * rad - (ox * ox + oy * oy - proj**2)
-        t = proj - np.sqrt(np.maximum(disc, 0.0))
-        r = np.where((disc >= 0) & (t > 0), np.minimum(r, t), r)
-    r[r > range_max] = range_max + 1.0
-    return r
 
 
 def drive(obstacles, start, goal, params=Params(), timeout=40.0):
