@@ -10,17 +10,12 @@
 
 from __future__ import annotations
 
-import os
 import time
 
 import numpy as np
 
 from navtuner_cli.config import load_spec
-
-
-def _single_thread() -> None:
-    for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS"):
-        os.environ.setdefault(var, "1")
+from navtuner_cli.experiment.executors import limit_threads
 
 
 def floor_rtf(spec, sim_seconds: float) -> float:
@@ -53,7 +48,7 @@ def floor_rtf(spec, sim_seconds: float) -> float:
 def run_bench(episodes: int = 10, office_episodes: int = 2, progress=None) -> dict:
     from navtuner_cli.experiment.episode import run_episode
 
-    _single_thread()
+    limit_threads()  # one core, as the figures are quoted
     base = ["world=maze", "obstacles.fraction=1.0", "obstacles.rho=1.0"]
     # Warm up JIT-compiled kernels so compile time is not billed to the first episode.
     run_episode(load_spec([*base, "seed=9999", "episode.timeout=2"]))
