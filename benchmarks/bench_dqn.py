@@ -3,7 +3,9 @@
     python benchmarks/bench_dqn.py train [--rollouts 40] [--actors 2] [--tuner dqn_7d]
         Trains `--rollouts` rollouts of `--tuner` (training worlds, 600 s limit,
         the preset's no-progress cut-off) in a temporary runs folder and reports
-        rollouts per hour and the projected time of the preset's full training.
+        rollouts per hour: overall, and steady (after the first rollout, i.e.
+        without the actors' start-up), and the projected time of the preset's
+        full training (start-up once + full rollouts at the steady rate).
 
     python benchmarks/bench_dqn.py cutoff [--rollouts 20] [--actors 2] [--cutoff 60]
         Runs the same untrained (epsilon = 1) 7D rollouts with the cut-off and
@@ -38,11 +40,18 @@ def bench_train(rollouts: int, actors: int, tuner: str, extra: list[str]) -> dic
             *extra,
         ]
         setup = prepare(overrides, name="bench")
+        done: list[float] = []  # perf_counter when each rollout had been learnt from
         t0 = time.perf_counter()
-        summary = train(setup)
+        summary = train(setup, on_rollout=lambda row, s: done.append(time.perf_counter()))
         wall = time.perf_counter() - t0
     full = load_spec([f"tuner={tuner}"]).tuner.dqn.rollouts
     per_hour = rollouts / wall * 3600.0
+    # Steady state: from the first learnt rollout to the last, so the actor
+    # processes' start-up (imports, JIT cache loads: paid once per training) is
+    # left out; the projection adds it back once.
+    startup = done[0] - t0 if done else 0.0
+    steady = (len(done) - 1) / (done[-1] - done[0]) * 3600.0 if len(done) > 1 else per_hour
+    projected = (startup + full / steady * 3600.0) / 3600.0
     return {
         "mode": "train",
         "tuner": tuner,
@@ -50,8 +59,10 @@ def bench_train(rollouts: int, actors: int, tuner: str, extra: list[str]) -> dic
         "rollouts": rollouts,
         "wall_s": round(wall, 1),
         "rollouts_per_hour": round(per_hour),
+        "steady_rollouts_per_hour": round(steady),
+        "first_rollout_s": round(startup, 1),
         "full_rollouts": full,
-        "projected_full_h": round(full / per_hour, 2),
+        "projected_full_h": round(projected, 2),
         "outcomes": summary.outcomes,
         "mean_sim_s": round(summary.mean_sim_time, 1),
         "mean_steps": round(summary.mean_steps, 1),

@@ -1,12 +1,21 @@
 """DQN training: the learner loop of `navtuner train dqn`.
 
-Rollouts run in batches of `tuner.dqn.actors` parallel actor processes (joblib
-loky; in-process for one actor). Each actor gets the policy snapshot taken
-before its batch, the learner's environment-step count (epsilon continues from
-there) and its own seeds, both drawn from SeedSequence([seed, rollout index]),
-so a training is reproducible for a fixed actor count. Between batches the
-learner stores the transitions in rollout order and takes its gradient steps
-(one per `train_every` transitions once `learning_starts` are stored).
+Rollouts run in `tuner.dqn.actors` parallel actor processes (joblib's loky
+executor; in-process for one actor) while the learner trains in this process.
+The learner consumes rollouts strictly in index order: it stores a rollout's
+transitions and takes its gradient steps (one per `train_every` transitions
+once `learning_starts` are stored), then hands the next rollout to the actors.
+Up to `2 * actors` rollouts are in flight, so an actor that finishes early
+takes queued work instead of waiting for the slowest rollout of a batch.
+
+Which policy a rollout uses is fixed by its index, never by timing (see
+`policy_index`): rollout i gets the snapshot taken after the learner has
+consumed rollout i - depth (depth = rollouts in flight), the learner's
+environment-step count at that moment (epsilon continues from there) and its
+own seeds, both drawn from SeedSequence([seed, rollout index]). Checkpoints and
+the end of the warm phase are barriers: no rollout after one uses a policy from
+before it. So a training is reproducible for a fixed actor count, and a resumed
+training runs the rollouts an uninterrupted one would.
 
 Training episodes (REFERENCE sections 3, 6): the training maze (layout 0) with
 the non-uniform obstacle density at 100 % of the obstacles, a
@@ -314,6 +323,23 @@ class Trainer:
         return row
 
 
+def policy_index(i: int, depth: int, checkpoint_every: int, warm_n: int, start: int = 0) -> int:
+    """How many rollouts the learner has consumed when rollout `i` is handed out,
+    i.e. which snapshot it acts with: depth - 1 rollouts before its own
+    (`depth` rollouts in flight), but never one from before the last barrier
+    (a checkpoint, the end of the warm phase, or `start`, where this call began)."""
+    barrier = max((i // checkpoint_every) * checkpoint_every, int(start))
+    if 0 < warm_n <= i:
+        barrier = max(barrier, warm_n)
+    return max(barrier, i - depth + 1)
+
+
+def in_flight(actors: int) -> int:
+    """Rollouts in flight with `actors` actor processes: a queued rollout per
+    actor keeps it busy while the learner waits for an older, slower one."""
+    return 1 if actors <= 1 else 2 * int(actors)
+
+
 def train(
     setup: TrainSetup,
     force: bool = False,
@@ -335,49 +361,57 @@ def train(
     sims, steps, outcomes = [], [], Counter()
     pool = None
     torch.set_num_threads(1)
+    depth = in_flight(int(cfg.actors)) if total - start > 1 else 1
+    every = int(cfg.checkpoint_every)
+    pending: dict[int, object] = {}  # rollout index -> future (or result, in-process)
     try:
-        if cfg.actors > 1 and total - start > 1:
-            from joblib import Parallel
+        if depth > 1:
+            from joblib.externals.loky import get_reusable_executor
 
-            pool = Parallel(n_jobs=int(cfg.actors), backend="loky", inner_max_num_threads=1)
-            pool.__enter__()
+            from navtuner_cli.experiment.executors import THREAD_VARS
+
+            pool = get_reusable_executor(
+                max_workers=int(cfg.actors), env=dict.fromkeys(THREAD_VARS, "1")
+            )
+        nxt = start
         while agent.rollouts < total:
-            i0 = agent.rollouts
-            # Batches never straddle a checkpoint or the end of the warm phase,
-            # so a resumed training runs the batches an uninterrupted one would.
-            n = min(cfg.actors, total - i0, cfg.checkpoint_every - i0 % cfg.checkpoint_every)
-            if i0 < warm_n:
-                n = min(n, warm_n - i0)
-            policy, step0 = agent.policy_state(), agent.env_steps
-            jobs = []
-            for i in range(i0, i0 + n):
-                ep_seed, ex_seed = rollout_seeds(spec.seed, i)
-                d = {**base, "seed": ep_seed}
-                warm = i < warm_n
-                jobs.append((d, policy, step0, ex_seed, setup.expert_table if warm else None, warm))
-            if pool is not None and n > 1:
-                from joblib import delayed
-
-                results = pool(delayed(rollout)(*j) for j in jobs)
-            else:
-                results = [rollout(*j) for j in jobs]
-            for i, out in zip(range(i0, i0 + n), results, strict=True):
-                losses = trainer.learn(out, i < warm_n)
-                agent.rollouts = i + 1
-                s = out["summary"]
-                row = trainer.record(s, losses)
-                sims.append(s["time"])
-                steps.append(s["steps"])
-                outcomes[s["outcome"]] += 1
-                if agent.rollouts % cfg.checkpoint_every == 0 or agent.rollouts == total:
-                    trainer.checkpoint()
-                if on_rollout is not None:
-                    on_rollout(row, s)
+            consumed = agent.rollouts
+            # Hand out every rollout whose snapshot is the current one.
+            policy = None
+            while nxt < total and policy_index(nxt, depth, every, warm_n, start) == consumed:
+                if policy is None:
+                    policy, step0 = agent.policy_state(), agent.env_steps
+                ep_seed, ex_seed = rollout_seeds(spec.seed, nxt)
+                warm = nxt < warm_n
+                job = ({**base, "seed": ep_seed}, policy, step0, ex_seed,
+                       setup.expert_table if warm else None, warm)  # fmt: skip
+                pending[nxt] = pool.submit(rollout, *job) if pool is not None else rollout(*job)
+                nxt += 1
+            i = consumed
+            out = pending.pop(i)
+            if pool is not None:
+                out = out.result()
+            losses = trainer.learn(out, i < warm_n)
+            agent.rollouts = i + 1
+            s = out["summary"]
+            row = trainer.record(s, losses)
+            sims.append(s["time"])
+            steps.append(s["steps"])
+            outcomes[s["outcome"]] += 1
+            if agent.rollouts % every == 0 or agent.rollouts == total:
+                trainer.checkpoint()
+            if on_rollout is not None:
+                on_rollout(row, s)
         if start >= total and not trainer.model_path.is_file():
             trainer.checkpoint()
+    except BaseException:
+        if pool is not None and pending:
+            # Rollouts still running belong to an abandoned training: stop them.
+            for f in pending.values():
+                f.cancel()
+            pool.shutdown(wait=False, kill_workers=True)
+        raise
     finally:
-        if pool is not None:
-            pool.__exit__(None, None, None)
         trainer.close()
     curves = None
     if plot and trainer.rows:

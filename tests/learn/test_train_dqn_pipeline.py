@@ -1,0 +1,79 @@
+"""Parallel actors with in-flight rollouts: which snapshot each rollout acts with
+is fixed by its index, so trainings with 2 actors are reproducible and resume exactly."""
+
+import pytest
+import torch
+
+from navtuner_cli.learn.dqn import EpsilonSchedule
+from navtuner_cli.learn.train_dqn import in_flight, policy_index, prepare, train
+
+TINY2 = [
+    "tuner=dqn_2d_scratch",
+    "tuner.dqn.actors=2",
+    "tuner.dqn.episode_timeout=6",
+    "tuner.dqn.learning_starts=2",
+    "tuner.dqn.batch_size=4",
+    "tuner.dqn.eps_decay_steps=12",
+    "tuner.dqn.target_sync=3",
+    "tuner.hidden=[16]",
+]
+
+
+def test_policy_index_lags_by_the_depth_and_stops_at_barriers():
+    # One actor: every rollout acts with the policy after all earlier ones.
+    assert [policy_index(i, 1, 50, 0) for i in range(5)] == [0, 1, 2, 3, 4]
+    # Four in flight: rollout i waits only for rollout i - 4.
+    assert [policy_index(i, 4, 50, 0) for i in range(8)] == [0, 0, 0, 0, 1, 2, 3, 4]
+    # A checkpoint at 50: rollouts 50..53 all act with the policy after 50.
+    assert [policy_index(i, 4, 50, 0) for i in (49, 50, 51, 53, 54)] == [46, 50, 50, 50, 51]
+    # The warm phase ends at 7: RL rollouts never act with a warm-phase snapshot before it.
+    assert [policy_index(i, 4, 50, 7) for i in (6, 7, 8, 11)] == [3, 7, 7, 8]
+    # A call that starts at 5 (an extended training) cannot use older snapshots.
+    assert [policy_index(i, 4, 50, 0, start=5) for i in (5, 8, 9)] == [5, 5, 6]
+    assert in_flight(1) == 1 and in_flight(2) == 4
+
+
+def _train(runs, extra, name="t"):
+    seen = []
+    setup = prepare([*TINY2, *extra, f"paths.runs_dir={runs}"], name=name)
+    summary = train(setup, on_rollout=lambda row, s: seen.append(s), plot=False)
+    return setup, summary, seen
+
+
+def _weights(path):
+    return torch.load(path, weights_only=True)["state"]["online"]
+
+
+@pytest.fixture(scope="module")
+def straight(tmp_path_factory):
+    return _train(
+        tmp_path_factory.mktemp("a"), ["tuner.dqn.rollouts=6", "tuner.dqn.checkpoint_every=3"]
+    )
+
+
+def test_each_rollout_explores_from_its_snapshots_step_count(straight):
+    setup, summary, seen = straight
+    cfg = setup.spec.tuner.dqn
+    sched = EpsilonSchedule(cfg.eps_start, cfg.eps_end, cfg.eps_decay_steps, cfg.eps_schedule)
+    depth = in_flight(2)
+    steps = [s["steps"] for s in seen]
+    assert len(seen) == 6 and all(k > 0 for k in steps)
+    for i, s in enumerate(seen):
+        step0 = sum(steps[: policy_index(i, depth, 3, 0)])
+        assert s["epsilon"] == pytest.approx(sched.value(step0 + s["steps"] - 1)), i
+
+
+def test_two_actor_training_is_reproducible_and_resumes_exactly(straight, tmp_path):
+    _, first, _ = straight
+    # The same training again, in fresh processes: completion order may differ, the result not.
+    _, again, _ = _train(tmp_path / "b", ["tuner.dqn.rollouts=6", "tuner.dqn.checkpoint_every=3"])
+    # Stopped at the checkpoint after 3 rollouts, then extended to 6.
+    _train(tmp_path / "c", ["tuner.dqn.rollouts=3", "tuner.dqn.checkpoint_every=3"])
+    _, resumed, _ = _train(tmp_path / "c", ["tuner.dqn.rollouts=6", "tuner.dqn.checkpoint_every=3"])
+    assert resumed.resumed_from == 3
+    ref = _weights(first.model_path)
+    for other in (again, resumed):
+        w = _weights(other.model_path)
+        assert ref.keys() == w.keys()
+        for k in ref:
+            assert torch.equal(ref[k], w[k]), k
