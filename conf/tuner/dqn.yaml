@@ -7,7 +7,7 @@ space: 2d
 init: scratch
 observation: egocircle  # egocircle | scan
 model: ""  # empty = the newest runs/**/models/<name>/model.pt
-hidden: [256, 128]
+hidden: [160, 128]  # the authors' trunk widths (REFERENCE section 4)
 dqn:
   lr: 0.0005
   gamma: 0.99
