@@ -244,6 +244,7 @@ def train_job(job: TrainJob, quiet: bool = False) -> str:
                 optimizer=str(sup.optimizer),
                 momentum=float(sup.momentum),
                 weight_decay=float(sup.weight_decay),
+                groups=job.data.episode,
             )
         model_path = model.save(
             job.out_dir / "model.pt",

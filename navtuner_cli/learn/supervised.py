@@ -11,7 +11,9 @@ density each sample was recorded in.
   over the parameter's bin span; a prediction is snapped to the nearest bin
   (`params.nearest_bin`) in value space.
 
-The validation split is a seeded permutation; every epoch logs train loss,
+The validation split is a seeded permutation of whole episodes when `groups`
+(the episode of each sample) is given, so samples 2 s apart on one drive never
+sit on both sides of it; of single samples otherwise. Every epoch logs train loss,
 validation loss and validation accuracy per parameter (a regressor's accuracy is
 that of its snapped bins).
 """
@@ -125,6 +127,34 @@ def labels_to_targets(y_values, names, task: str) -> np.ndarray:
     return ((y - lo) / (hi - lo)).astype(np.float32)
 
 
+def validation_split(n: int, val_fraction: float, rng: np.random.Generator, groups=None):
+    """(val_idx, train_idx): about `val_fraction` of `n` samples held out.
+
+    With `groups` (one label per sample, e.g. its episode) whole groups are held
+    out, in a seeded random order, until they hold the fraction; at least one
+    group stays on each side when there are two or more."""
+    if groups is None:
+        order = rng.permutation(n)
+        n_val = int(round(val_fraction * n))
+        if val_fraction > 0 and n >= 2:
+            n_val = min(max(n_val, 1), n - 1)
+        return order[:n_val], order[n_val:]
+    groups = np.asarray(groups)
+    if len(groups) != n:
+        raise NavTunerError(f"{n} inputs but {len(groups)} group labels")
+    names, inverse, counts = np.unique(groups, return_inverse=True, return_counts=True)
+    order = rng.permutation(len(names))
+    held = np.zeros(len(names), dtype=bool)
+    if val_fraction > 0 and len(names) >= 2:
+        want = val_fraction * n
+        cum = np.cumsum(counts[order])
+        k = int(np.searchsorted(cum, want - 1e-9)) + 1  # groups until the fraction is reached
+        k = min(max(k, 1), len(names) - 1)
+        held[order[:k]] = True
+    val = held[inverse]
+    return np.flatnonzero(val), np.flatnonzero(~val)
+
+
 def train_supervised(
     X,
     y_values,
@@ -144,6 +174,7 @@ def train_supervised(
     optimizer: str = "adam",
     momentum: float = 0.9,
     weight_decay: float = 0.0,
+    groups=None,
 ) -> tuple[SupervisedModel, dict]:
     """Fit a classifier or regressor; returns (model, metrics).
 
@@ -170,11 +201,8 @@ def train_supervised(
         raise NavTunerError(f"val_fraction must lie in [0, 1), got {val_fraction}")
 
     rng = np.random.default_rng(seed)
-    order = rng.permutation(len(X))
-    n_val = int(round(val_fraction * len(X)))
-    if val_fraction > 0 and len(X) >= 2:
-        n_val = min(max(n_val, 1), len(X) - 1)
-    val_idx, train_idx = order[:n_val], order[n_val:]
+    val_idx, train_idx = validation_split(len(X), val_fraction, rng, groups)
+    n_val = len(val_idx)
 
     heads = [len(P.BINS[n]) for n in names] if task == "classifier" else [1] * n_par
     cfg = net_config(arch, n_obs, n_par, heads, hidden, circular)

@@ -95,6 +95,15 @@ def test_train_all_then_run_classifier_and_oracle(tiny, capsys):
         "val_acc_planner_frequency",
     ]
     assert all(0.0 <= float(r["val_acc_max_depth"]) <= 1.0 for r in rows)
+    # Validation holds out whole collect episodes (seed 0: the config's default).
+    from navtuner_cli.learn import checkpoint
+    from navtuner_cli.learn.supervised import validation_split
+
+    _, meta = checkpoint.load(run / "models" / "classifier_mlp" / "model.pt")
+    with np.load(run / "dataset.npz") as z:
+        episodes = z["episode"]
+    val, _ = validation_split(len(episodes), 0.2, np.random.default_rng(0), episodes)
+    assert meta["n_val"] == len(val) and meta["n_train"] == len(episodes) - len(val)
 
     model = run / "models" / "classifier_mlp" / "model.pt"
     episode = ["obstacles.count=200", "obstacles.rho=0.75", "episode.timeout=6", "seed=5"]

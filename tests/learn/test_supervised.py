@@ -7,7 +7,12 @@ import torch
 from navtuner_cli import params as P
 from navtuner_cli.errors import NavTunerError
 from navtuner_cli.learn.models import build_inputs
-from navtuner_cli.learn.supervised import SupervisedModel, labels_to_targets, train_supervised
+from navtuner_cli.learn.supervised import (
+    SupervisedModel,
+    labels_to_targets,
+    train_supervised,
+    validation_split,
+)
 
 NAMES = P.SPACE_2D
 RHOS = (0.75, 1.0, 1.25, 1.5)
@@ -93,6 +98,25 @@ def test_validation_split_is_seeded():
     _, a = train_supervised(X, y, NAMES, "linear", "classifier", epochs=2, seed=4)
     _, b = train_supervised(X, y, NAMES, "linear", "classifier", epochs=2, seed=4)
     assert a["history"] == b["history"]
+
+
+def test_validation_split_holds_out_whole_episodes():
+    # 30 episodes of uneven length: 1..30 samples each (465 samples).
+    groups = np.repeat([f"ep{k}" for k in range(30)], np.arange(1, 31))
+    val, train = validation_split(len(groups), 0.2, np.random.default_rng(3), groups)
+    assert len(val) + len(train) == len(groups)
+    assert set(groups[val]).isdisjoint(groups[train])
+    # Groups are added until the fraction is reached: at most one group over it.
+    assert 0.2 * len(groups) <= len(val) < 0.2 * len(groups) + 30
+    again, _ = validation_split(len(groups), 0.2, np.random.default_rng(3), groups)
+    other, _ = validation_split(len(groups), 0.2, np.random.default_rng(4), groups)
+    assert np.array_equal(val, again) and not np.array_equal(val, other)
+    # Two episodes: one on each side, whatever the fraction.
+    two = np.array(["a"] * 9 + ["b"])
+    val, train = validation_split(10, 0.9, np.random.default_rng(0), two)
+    assert len(set(two[val])) == 1 and len(set(two[train])) == 1
+    with pytest.raises(NavTunerError, match="group labels"):
+        validation_split(5, 0.2, np.random.default_rng(0), groups[:4])
 
 
 def test_bad_inputs():
