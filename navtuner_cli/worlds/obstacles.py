@@ -9,16 +9,20 @@ region has its own rho; two obstacles must be at least min(rho_a, rho_b) apart,
 which is each region's rho for pairs inside one region. Obstacles also keep
 `clearance` plus their own radius away from the start and goal.
 
-Candidates are processed in fixed-size batches in draw order, accepting a
-candidate iff it clears every obstacle accepted before it: the result is the
-sequential rejection sampler's, bit for bit, for a given generator state.
+Candidates are drawn in fixed-size batches (numpy, so the generator's draws
+are those of the plain sampler) and judged in draw order by a compiled kernel,
+accepting a candidate iff it clears every obstacle accepted before it: the
+result is the sequential rejection sampler's, bit for bit, for a given
+generator state.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from navtuner_cli.errors import NavTunerError
 from navtuner_cli.spec import ObstacleSpec
@@ -28,6 +32,10 @@ from navtuner_cli.worlds.base import OBSTACLE_TYPES, RHO_VALUES, Obstacle
 PLACEMENTS = ("uniform", "nonuniform")
 SAMPLING_RESOLUTION = 0.05  # [m] grid of candidate centres
 _BATCH = 256
+# Squared distances this far (relative) from the squared spacing decide `hypot >= m`
+# whatever the last-ulp rounding of either, so the kernel calls hypot only in between.
+_SURELY_CLEAR = 1.0 + 1e-9
+_SURELY_CLOSE = 1.0 - 1e-9
 
 
 def validate_obstacles(spec: ObstacleSpec) -> None:
@@ -114,6 +122,78 @@ def _apportion(n: int, weights: np.ndarray, rng: np.random.Generator) -> np.ndar
     return out
 
 
+@njit(cache=True)
+def _clears(dx, dy, m):
+    """np.hypot(dx, dy) >= m, exactly, mostly without the (slow) hypot call."""
+    d2 = dx * dx + dy * dy
+    m2 = m * m
+    if d2 > m2 * _SURELY_CLEAR:
+        return True
+    if d2 < m2 * _SURELY_CLOSE:
+        return False
+    return math.hypot(dx, dy) >= m
+
+
+@njit(cache=True)
+def _accept_batch(cell, off, t, geo, dims, flat_rho, keep_out, keep_room,
+                  near_x, near_y, near_rho, n_near, room, taken):  # fmt: skip
+    """Judge one batch of candidates in draw order; returns how many were taken.
+
+    geo = (origin x, origin y, resolution, area x0, area y0, area width, area
+    height); dims = (sampling grid columns, region columns, region rows, region
+    or -1 for any). Candidate i sits at origin + (cell % nx + off) * res, in the
+    region of `region_index`. It is taken iff it lies in the region, keeps
+    keep_room[t] from every keep-out point and min(rho_i, rho_j) from every
+    obstacle j in near_*[:n_near] (those in reach before the batch, then the ones
+    taken from it). Taken candidates are appended to near_* and their batch
+    indices written to `taken`; at most `room` are taken. Every float expression
+    is the one numpy evaluates in `region_index` and in the spacing rule, so each
+    decision is the plain sampler's.
+    """
+    nx, nrx, nry, region = dims[0], dims[1], dims[2], dims[3]
+    count = 0
+    n = n_near
+    for i in range(len(cell)):
+        c = cell[i]
+        x = geo[0] + (float(c % nx) + off[i, 0]) * geo[2]
+        y = geo[1] + (float(c // nx) + off[i, 1]) * geo[2]
+        fx = (x - geo[3]) / geo[5]
+        fy = (y - geo[4]) / geo[6]
+        if not (fx >= 0.0 and fx <= 1.0 and fy >= 0.0 and fy <= 1.0):
+            continue  # outside the region area: never taken
+        ix = min(max(int(math.floor(fx * nrx)), 0), nrx - 1)
+        iy = min(max(int(math.floor(fy * nry)), 0), nry - 1)
+        reg = iy * nrx + ix
+        if region >= 0 and reg != region:
+            continue
+        rho = flat_rho[reg]
+        ok = True
+        need = keep_room[t[i]]
+        for j in range(keep_out.shape[0]):
+            if not _clears(x - keep_out[j, 0], y - keep_out[j, 1], need):
+                ok = False
+                break
+        if not ok:
+            continue
+        # Newest first: those lie in the region and reject the most candidates
+        # (the verdict does not depend on the order).
+        for j in range(n - 1, -1, -1):
+            if not _clears(x - near_x[j], y - near_y[j], min(rho, near_rho[j])):
+                ok = False
+                break
+        if not ok:
+            continue
+        near_x[n] = x
+        near_y[n] = y
+        near_rho[n] = rho
+        n += 1
+        taken[count] = i
+        count += 1
+        if count >= room:
+            break
+    return count
+
+
 class _Sampler:
     """Allowed candidate cells per obstacle type, and the spacing bookkeeping."""
 
@@ -161,15 +241,17 @@ class _Sampler:
         )
         return counts.reshape(self.rho_regions.shape)
 
-    def _append(self, x, y, rho, t) -> None:
-        if self.n == len(self.px):
-            grow = len(self.px)
+    def _extend(self, x, y, rho, t) -> None:
+        k = len(x)
+        if self.n + k > len(self.px):
+            grow = max(len(self.px), self.n + k - len(self.px))
             self.px = np.concatenate([self.px, np.empty(grow)])
             self.py = np.concatenate([self.py, np.empty(grow)])
             self.prho = np.concatenate([self.prho, np.empty(grow)])
             self.ptype = np.concatenate([self.ptype, np.empty(grow, dtype=np.int64)])
-        self.px[self.n], self.py[self.n], self.prho[self.n], self.ptype[self.n] = x, y, rho, t
-        self.n += 1
+        sl = slice(self.n, self.n + k)
+        self.px[sl], self.py[sl], self.prho[sl], self.ptype[sl] = x, y, rho, t
+        self.n += k
 
     def fill(self, region: int, quota: int, rng: np.random.Generator) -> int:
         """Place up to `quota` obstacles in `region` (-1: anywhere); returns the count."""
@@ -191,8 +273,8 @@ class _Sampler:
                 for t, s in zip(self.types, sizes, strict=True)
             ]
         )
-        flat_rho = self.rho_regions.ravel()
-        clear = float(self.spec.clearance)
+        flat_rho = np.ascontiguousarray(self.rho_regions, dtype=float).ravel()
+        keep_room = float(self.spec.clearance) + radii
         # Only obstacles within reach of the region can reject its candidates.
         if region < 0:
             near = np.arange(self.n)
@@ -208,50 +290,48 @@ class _Sampler:
                 (px > rx0 - reach) & (px < rx0 + wx + reach)
                 & (py > ry0 - reach) & (py < ry0 + wy + reach)
             )  # fmt: skip
-        nx_, ny_, nrho = self.px[near], self.py[near], self.prho[near]
+        # Room for every obstacle this call may add: the kernel appends in place.
+        n_near = len(near)
+        near_x = np.empty(n_near + quota)
+        near_y = np.empty(n_near + quota)
+        near_rho = np.empty(n_near + quota)
+        near_x[:n_near] = self.px[near]
+        near_y[:n_near] = self.py[near]
+        near_rho[:n_near] = self.prho[near]
+        # Spans exactly as `region_index` computes them (the area may hold numpy scalars).
+        area = self.area
+        nry, nrx = self.rho_regions.shape
+        origin = self.grid.origin
+        geo = np.array(
+            [origin[0], origin[1], res, area[0], area[1], area[2] - area[0], area[3] - area[1]],
+            dtype=float,
+        )
+        dims = np.array([nx, nrx, nry, region], dtype=np.int64)
+        keep_out = np.ascontiguousarray(self.keep_out)
+        taken = np.empty(_BATCH, dtype=np.int64)
+        usable_arr = np.asarray(usable)
         while placed < quota and tries < budget:
             b = min(_BATCH, budget - tries)
             tries += b
             if len(usable) == 1:
-                t = np.full(b, usable[0], dtype=np.int64)
+                k = usable[0]
+                t = np.full(b, k, dtype=np.int64)
+                cell = pools[k][rng.integers(0, len(pools[k]), size=b)]
             else:
-                t = np.asarray(usable)[rng.integers(0, len(usable), size=b)]
-            cell = np.empty(b, dtype=np.int64)
-            for k in usable:
-                sel = t == k
-                cell[sel] = pools[k][rng.integers(0, len(pools[k]), size=int(sel.sum()))]
+                t = usable_arr[rng.integers(0, len(usable), size=b)]
+                cell = np.empty(b, dtype=np.int64)
+                for k in usable:
+                    sel = t == k
+                    cell[sel] = pools[k][rng.integers(0, len(pools[k]), size=int(sel.sum()))]
             off = rng.random((b, 2))
-            x = self.grid.origin[0] + (cell % nx + off[:, 0]) * res
-            y = self.grid.origin[1] + (cell // nx + off[:, 1]) * res
-            reg = region_index(x, y, self.area, self.rho_regions.shape)
-            ok = reg >= 0 if region < 0 else reg == region
-            rho = np.where(reg >= 0, flat_rho[np.maximum(reg, 0)], np.inf)
-            if len(self.keep_out):
-                d = np.hypot(
-                    x[:, None] - self.keep_out[None, :, 0], y[:, None] - self.keep_out[None, :, 1]
-                )
-                ok &= (d >= clear + radii[t][:, None]).all(axis=1)
-            if len(nx_):
-                d = np.hypot(x[:, None] - nx_[None, :], y[:, None] - ny_[None, :])
-                ok &= (d >= np.minimum(rho[:, None], nrho[None, :])).all(axis=1)
-            cand = np.flatnonzero(ok)
-            if len(cand) == 0:
-                continue
-            cx, cy, cr = x[cand], y[cand], rho[cand]
-            dd = np.hypot(cx[:, None] - cx[None, :], cy[:, None] - cy[None, :])
-            conflict = dd < np.minimum(cr[:, None], cr[None, :])
-            taken: list[int] = []
-            for i in range(len(cand)):
-                if taken and conflict[i, taken].any():
-                    continue
-                taken.append(i)
-                self._append(cx[i], cy[i], cr[i], t[cand[i]])
-                placed += 1
-                if placed >= quota:
-                    break
-            nx_ = np.concatenate([nx_, cx[taken]])
-            ny_ = np.concatenate([ny_, cy[taken]])
-            nrho = np.concatenate([nrho, cr[taken]])
+            got = _accept_batch(cell, off, t, geo, dims, flat_rho, keep_out, keep_room,
+                                near_x, near_y, near_rho, n_near, quota - placed,
+                                taken)  # fmt: skip
+            if got:
+                new = slice(n_near, n_near + got)
+                self._extend(near_x[new], near_y[new], near_rho[new], t[taken[:got]])
+                n_near += got
+                placed += got
         return placed
 
     def obstacles(self) -> list[Obstacle]:
