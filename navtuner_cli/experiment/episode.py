@@ -190,20 +190,16 @@ class EpisodeLoop:
             self.snapshots.append(_snapshot(t, sim.pose, step, nav))
 
         p0 = time.perf_counter()
-        ended = False
-        for _ in range(self.sub_steps):
-            prev = sim.pose[:2].copy()
-            collided = sim.step(step.v, step.w, 1)
-            xy = sim.pose[:2]
-            self.length += float(np.hypot(*(xy - prev)))
-            if collided:
-                self.outcome, ended = "collision", True
-                break
-            if np.hypot(*(xy - self.goal)) <= self.tol:
-                self.outcome, ended = "success", True
-                break
+        ended, steps = sim.drive(step.v, step.w, self.sub_steps, self.goal, self.tol)
+        length = self.length
+        for d in steps:  # one addition per step, in order: the path length's rounding
+            length += d
+        self.length = length
+        if ended:
+            self.outcome = ended
         self.timing["physics"] += time.perf_counter() - p0
-        self.path.append([round(sim.time, 6), float(sim.pose[0]), float(sim.pose[1])])
+        pose = sim.pose
+        self.path.append([round(sim.time, 6), float(pose[0]), float(pose[1])])
         self._cycle += 1
         if ended:
             self.done = True

@@ -143,11 +143,14 @@ def apply_changes(lethal, dist, cost, nx, ny, cleared, marked, kdy, kdx, kd, kc,
     """Set `cleared` cells free and `marked` cells lethal; update distance and cost.
 
     A new lethal cell can only lower distances, so its kernel is stamped with a min.
-    A cleared cell may raise the distance of any cell within the kernel radius, so
-    those cells are recomputed by walking the sorted kernel to the first lethal
-    cell. `dirty` is a per-cell scratch stamp. Returns the bounding box
-    (y0, y1, x0, x1, exclusive ends) of cells whose cost may have decreased, or
-    y0 = -1 if none."""
+    A cleared cell u raises the distance only of cells whose nearest lethal cell it
+    was: a cell v in its kernel has dist[v] <= |v - u| (u was lethal), and where
+    dist[v] < |v - u| that nearest cell is another one, which stays lethal. The rest
+    are recomputed by walking the sorted kernel to the first lethal cell; as `dist`
+    and `cost` are exact before the call, skipping the others changes no value.
+    `dirty` is a per-cell scratch stamp. Returns the bounding box (y0, y1, x0, x1,
+    exclusive ends) of the cleared cells' kernels, where costs may have decreased,
+    or y0 = -1 if none."""
     for i in range(cleared.shape[0]):
         lethal[cleared[i]] = False
     for i in range(marked.shape[0]):
@@ -169,16 +172,16 @@ def apply_changes(lethal, dist, cost, nx, ny, cleared, marked, kdy, kdx, kd, kc,
                 jx = ux + kdx[k]
                 if jy < 0 or jy >= ny or jx < 0 or jx >= nx:
                     continue
-                v = jy * nx + jx
-                if dirty[v] == dirty_id:
-                    continue
-                dirty[v] = dirty_id
-                todo[nt] = v
-                nt += 1
                 by0 = min(by0, jy)
                 by1 = max(by1, jy)
                 bx0 = min(bx0, jx)
                 bx1 = max(bx1, jx)
+                v = jy * nx + jx
+                if dirty[v] == dirty_id or dist[v] < kd[k]:
+                    continue
+                dirty[v] = dirty_id
+                todo[nt] = v
+                nt += 1
         for i in range(nt):
             v = todo[i]
             vy = v // nx
@@ -212,3 +215,59 @@ def apply_changes(lethal, dist, cost, nx, ny, cleared, marked, kdy, kdx, kd, kc,
     if by1 < 0:
         return -1, -1, -1, -1
     return by0, by1 + 1, bx0, bx1 + 1
+
+
+@njit(cache=True)
+def inflate_all(lethal, dist, cost, nx, ny, kdy, kdx, kd, kc):
+    """Distance and cost of every cell from the lethal mask alone (`dist` inf and
+    `cost` 0 on entry). Only lethal cells with a free 4-neighbour stamp their
+    kernel: the nearest lethal cell of a free cell is one of them (a lethal cell
+    with all four neighbours lethal has a neighbour closer to any free cell), so
+    the result equals the exact Euclidean transform cut at the kernel radius."""
+    nk = kd.shape[0]
+    for uy in range(ny):
+        for ux in range(nx):
+            u = uy * nx + ux
+            if not lethal[u]:
+                continue
+            dist[u] = kd[0]
+            cost[u] = kc[0]
+            if (
+                (uy == 0 or lethal[u - nx])
+                and (uy == ny - 1 or lethal[u + nx])
+                and (ux == 0 or lethal[u - 1])
+                and (ux == nx - 1 or lethal[u + 1])
+            ):
+                continue
+            for k in range(1, nk):
+                jy = uy + kdy[k]
+                jx = ux + kdx[k]
+                if jy < 0 or jy >= ny or jx < 0 or jx >= nx:
+                    continue
+                v = jy * nx + jx
+                if kd[k] < dist[v]:
+                    dist[v] = kd[k]
+                    cost[v] = kc[k]
+
+
+@njit(cache=True)
+def changed_cells(cleared, marked, nx):
+    """(K, 2) (iy, ix) of the flat `cleared` and `marked` cells and the bounding box
+    (iy0, iy1, ix0, ix1, exclusive ends) of both (zeros when there are none)."""
+    lc = np.empty((cleared.shape[0], 2), dtype=np.int64)
+    lm = np.empty((marked.shape[0], 2), dtype=np.int64)
+    y0 = x0 = np.iinfo(np.int64).max
+    y1 = x1 = np.iinfo(np.int64).min
+    for src, dst in ((cleared, lc), (marked, lm)):
+        for i in range(src.shape[0]):
+            iy = src[i] // nx
+            ix = src[i] - iy * nx
+            dst[i, 0] = iy
+            dst[i, 1] = ix
+            y0 = min(y0, iy)
+            y1 = max(y1, iy)
+            x0 = min(x0, ix)
+            x1 = max(x1, ix)
+    if y1 < y0:
+        return lc, lm, (0, 0, 0, 0)
+    return lc, lm, (y0, y1 + 1, x0, x1 + 1)

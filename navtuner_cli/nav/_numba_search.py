@@ -358,3 +358,16 @@ def escape_seeds(c, lethal, nx, ny, w, res, start, radius_cells):
                 wparent[li] = bi
                 wcell[li] = v
     return seeds[:nseeds].copy(), seed_g[:nseeds].copy(), wparent, wcell
+
+
+@njit(cache=True)
+def field_at(xy, field, x0, y0, res, nx, ny):
+    """field[cell] at world points (K, 2), inf off the map; cells as `Grid.world_to_cell`
+    finds them (floor of the offset over the resolution)."""
+    out = np.full(xy.shape[0], np.inf)
+    for i in range(xy.shape[0]):
+        ix = np.floor((xy[i, 0] - x0) / res)
+        iy = np.floor((xy[i, 1] - y0) / res)
+        if 0.0 <= ix < nx and 0.0 <= iy < ny:
+            out[i] = field[np.int64(iy) * nx + np.int64(ix)]
+    return out

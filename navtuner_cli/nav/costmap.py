@@ -95,6 +95,17 @@ class Costmap:
         self._kc = inflation_cost(kd, self.robot_radius, self.inflation_radius, self.cost_scaling)
 
     def _recompute_all(self):
+        """Distance and cost of every cell from scratch: the kernel stamped from every
+        lethal cell on an obstacle's boundary, the same floats as `_edt_all`."""
+        ny, nx = self.lethal.shape
+        self.dist.fill(np.inf)
+        self.cost.fill(0.0)
+        _k.inflate_all(
+            self.lethal.reshape(-1), self.dist.reshape(-1), self.cost.reshape(-1), nx, ny,
+            self._kdy, self._kdx, self._kd, self._kc,
+        )  # fmt: skip
+
+    def _edt_all(self):
         """Distance and cost of every cell from scratch (exact Euclidean transform)."""
         if self.lethal.any():
             d = ndimage.distance_transform_edt(~self.lethal) * self.resolution
@@ -150,8 +161,7 @@ class Costmap:
 
     def _apply(self, cleared: np.ndarray, marked: np.ndarray) -> bool:
         ny, nx = self.lethal.shape
-        self.last_cleared = np.stack(np.divmod(cleared, nx), axis=1)
-        self.last_marked = np.stack(np.divmod(marked, nx), axis=1)
+        self.last_cleared, self.last_marked, bbox = _k.changed_cells(cleared, marked, nx)
         if cleared.size == 0 and marked.size == 0:
             self.last_bbox = None
             return False
@@ -174,13 +184,7 @@ class Costmap:
         self.version += 1
         if y0 >= 0:
             self.decreases.append((self.version, (int(y0), int(y1), int(x0), int(x1))))
-        both = np.concatenate([self.last_cleared, self.last_marked])
-        self.last_bbox = (
-            int(both[:, 0].min()),
-            int(both[:, 0].max()) + 1,
-            int(both[:, 1].min()),
-            int(both[:, 1].max()) + 1,
-        )
+        self.last_bbox = bbox
         return True
 
     # ------------------------------------------------------------------ queries

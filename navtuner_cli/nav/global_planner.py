@@ -222,13 +222,13 @@ class GlobalPlanner:
         has reached yet. Consistent with the latest `plan` call."""
         xy = np.asarray(xy, dtype=float).reshape(-1, 2)
         cm = self.costmap
-        iy, ix = cm.grid.world_to_cell(xy[:, 0], xy[:, 1])
-        inside = cm.grid.inside(iy, ix)
-        out = np.full(len(xy), np.inf)
+        if self._field_version < 0:
+            return np.full(len(xy), np.inf)
         ny, nx = cm.cost.shape
-        if self._field_version >= 0:
-            out[inside] = self._field[iy[inside] * nx + ix[inside]]
-        return out
+        origin = cm.grid.origin
+        return _s.field_at(
+            xy, self._field, float(origin[0]), float(origin[1]), float(cm.grid.resolution), nx, ny
+        )
 
     def plan(self, start_xy) -> Plan | None:
         """Optimal path from `start_xy` to the goal on the current costmap, or None."""
@@ -294,5 +294,6 @@ def warmup():
     cm.update((0.55, 0.25, np.pi / 2), np.array([0.3, 9.0]), np.array([0.0, 0.1]), 1.0)
     cm.set_cells([[5, 3]], False)
     planner.plan((0.55, 0.15))
+    planner.cost_to_go([[0.55, 0.15], [-1.0, 0.0]])
     grid_shortest_path(cm.cost, (3, 3), (8, 3), 0.1)
     reference_path(grid, (0.55, 0.25), (0.55, 1.05), 0.1)

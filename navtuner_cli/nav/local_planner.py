@@ -482,7 +482,8 @@ class LocalPlanner:
         # Heading to a point a little ahead on the band, robust to the optimiser
         # nudging pose 1 around when an obstacle is close.
         reach = np.hypot(band[:n, 0], band[:n, 1])
-        k = int(np.argmax(reach >= self.spec.turn_lookahead)) if np.any(reach >= self.spec.turn_lookahead) else n - 1
+        far = reach >= self.spec.turn_lookahead
+        k = int(np.argmax(far)) if far.any() else n - 1
         ahead = float(np.arctan2(band[k, 1], band[k, 0]))
         if abs(ahead) > 0.5 * np.pi:  # the band leaves behind the robot: turn in place
             # Keep the turning direction while the target stays roughly behind,

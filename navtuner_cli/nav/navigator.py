@@ -141,13 +141,22 @@ class Navigator:
             return "infeasible" if self.plan is not None else "period"
         if t - self._last_plan_t >= 1.0 / self.params.planner_frequency - 1e-9:
             return "period"
-        if (
-            map_changed
-            and self._blocked_range() > 0
-            and self.costmap.is_blocked(self._path_ahead())
-        ):
-            return "blocked"
+        if map_changed:
+            reach = self._blocked_range()
+            if reach > 0 and self._ahead_blocked(reach):
+                return "blocked"
         return ""
+
+    def _ahead_blocked(self, reach: float) -> bool:
+        """`costmap.is_blocked(self._path_ahead())` in one pass over the path."""
+        cm = self.costmap
+        path = self.plan.path
+        if len(path) == 0:
+            return cm.is_blocked(self._path_ahead())
+        return _path_ahead_blocked(
+            path, float(self._pose[0]), float(self._pose[1]), reach, 2.0 * self.robot.radius,
+            cm.cost, float(cm.grid.origin[0]), float(cm.grid.origin[1]), float(cm.resolution),
+        )  # fmt: skip
 
     def _blocked_range(self) -> float:
         """How far along the path a new obstacle forces an immediate replan [m]:
@@ -240,3 +249,30 @@ def _boundary_points(lethal, x0, y0, res, px, py, yaw, radius):
             out[m, 1] = -s * x + c * y
             m += 1
     return out[:m]
+
+
+@njit(cache=True)
+def _path_ahead_blocked(path, px, py, reach, skip, cost, x0, y0, res):
+    """True if a point of `Navigator._path_ahead` (the path from the point nearest
+    (px, py) until it first leaves `reach`, less points within `skip`) lies on a
+    non-traversable cell or off the map; the floats of `Costmap.is_blocked`."""
+    m = path.shape[0]
+    d = np.empty(m)
+    i_r = 0
+    for i in range(m):
+        d[i] = np.hypot(path[i, 0] - px, path[i, 1] - py)
+        if d[i] < d[i_r]:
+            i_r = i
+    ny, nx = cost.shape
+    for i in range(i_r, m):
+        if d[i] > reach:
+            break
+        if not d[i] > skip:
+            continue
+        ix = np.int64(np.floor((path[i, 0] - x0) / res))
+        iy = np.int64(np.floor((path[i, 1] - y0) / res))
+        if iy < 0 or iy >= ny or ix < 0 or ix >= nx:
+            return True
+        if not cost[iy, ix] < np.inf:
+            return True
+    return False

@@ -1,4 +1,4 @@
-"""Static-world geometry for the simulator, in plain numpy (no pybullet).
+"""Static-world geometry for the simulator, in numpy and numba (no pybullet).
 
 Owns the step from a `World` (known-map walls, removed wall blocks, obstacles)
 to what the physics engine and the contact shortcut need:
@@ -19,10 +19,12 @@ import math
 from collections.abc import Iterable, Sequence
 
 import numpy as np
+from numba import njit
 
 from navtuner_cli.worlds.base import Obstacle
 
 _COORD_DECIMALS = 6  # coordinates equal to 1 um are one grid line when merging
+_FAR = 2.0**52  # "no solid cell" in the squared distance transform
 
 
 def _as_rects(rects) -> np.ndarray:
@@ -87,6 +89,7 @@ def solid_rectangles(walls, holes=None) -> np.ndarray:
     return np.asarray(out, dtype=float).reshape(-1, 4)
 
 
+@functools.lru_cache(maxsize=256)
 def prism_sides(radius: float, tol: float = 0.01, min_sides: int = 8) -> int:
     """Fewest sides (>= min_sides) whose balanced prism is within `tol` of the circle.
 
@@ -222,6 +225,88 @@ def inside_footprints(x: float, y: float, rects: np.ndarray, obstacles: Sequence
     return False
 
 
+@njit(cache=True)
+def _lower_envelope(f, n, out, v, z):
+    """out[q] = min over p of (q - p)^2 + f[p] (Felzenszwalb and Huttenlocher). `f` holds
+    exact integers (below 2^52, `_FAR` = none): each breakpoint is a ratio of integers
+    with a denominator below 2n, so its float comparisons with integers and other
+    breakpoints decide as exact arithmetic would, and `out` is exact."""
+    k = -1
+    for q in range(n):
+        if f[q] >= _FAR:
+            continue
+        fq = f[q] + float(q) * q
+        s = -np.inf  # where parabola q starts to lie below the envelope
+        while k >= 0:
+            p = v[k]
+            s = (fq - (f[p] + float(p) * p)) / (2.0 * (q - p))
+            if s > z[k]:
+                break
+            k -= 1
+            s = -np.inf
+        k += 1
+        v[k] = q
+        z[k] = s
+    if k < 0:
+        for q in range(n):
+            out[q] = _FAR
+        return
+    j = 0
+    for q in range(n):
+        while j < k and z[j + 1] <= q:
+            j += 1
+        p = v[j]
+        out[q] = (q - p) * float(q - p) + f[p]
+
+
+@njit(cache=True)
+def _squared_edt(solid):
+    """(ny, nx) float64 squared distance, in cells, from each cell centre to the nearest
+    solid cell centre (integers, exactly those of scipy's distance_transform_edt)."""
+    ny, nx = solid.shape
+    m = max(ny, nx)
+    f = np.empty(m)
+    col = np.empty(m)
+    v = np.empty(m, dtype=np.int64)
+    z = np.empty(m)
+    out = np.empty((ny, nx))
+    for x in range(nx):
+        for y in range(ny):
+            f[y] = 0.0 if solid[y, x] else _FAR
+        _lower_envelope(f, ny, col, v, z)
+        for y in range(ny):
+            out[y, x] = col[y]
+    for y in range(ny):
+        for x in range(nx):
+            f[x] = out[y, x]
+        _lower_envelope(f, nx, col, v, z)
+        for x in range(nx):
+            out[y, x] = col[x]
+    return out
+
+
+@njit(cache=True)
+def _mark_discs(solid, discs, x0, y0, res, inv):
+    """Mark every cell that a disc (cx, cy, r) of `discs` touches: the distance from
+    the centre to the cell rectangle (0 inside) is at most r."""
+    ny, nx = solid.shape
+    for q in range(discs.shape[0]):
+        cx, cy, rr = discs[q, 0], discs[q, 1], discs[q, 2]
+        i0 = max(int(math.floor((cx - rr - x0) * inv)), 0)
+        i1 = min(int(math.floor((cx + rr - x0) * inv)) + 1, nx)
+        j0 = max(int(math.floor((cy - rr - y0) * inv)), 0)
+        j1 = min(int(math.floor((cy + rr - y0) * inv)) + 1, ny)
+        r2 = rr * rr
+        for j in range(j0, j1):
+            cy0 = y0 + j * res
+            dy = max(max(cy0 - cy, cy - (cy0 + res)), 0.0)
+            for i in range(i0, i1):
+                cx0 = x0 + i * res
+                dx = max(max(cx0 - cx, cx - (cx0 + res)), 0.0)
+                if dy * dy + dx * dx <= r2:
+                    solid[j, i] = True
+
+
 class ClearanceMap:
     """Lower bound of the planar distance from a point to the static mesh.
 
@@ -243,8 +328,6 @@ class ClearanceMap:
         margin: float = 1.0,
         tol: float = 0.01,
     ):
-        from scipy.ndimage import distance_transform_edt
-
         res = float(resolution)
         x0, y0 = bounds[0] - margin, bounds[1] - margin
         nx = int(math.ceil((bounds[2] + margin - x0) / res))
@@ -264,26 +347,19 @@ class ClearanceMap:
             i0, i1 = span(r[0] - pad, r[2] + pad, x0, nx)
             j0, j1 = span(r[1] - pad, r[3] + pad, y0, ny)
             solid[j0:j1, i0:i1] = True
+        discs = []
         for ob in obstacles:
             kind, g = obstacle_footprint(ob, tol)
             if kind == "rect":
                 i0, i1 = span(g[0] - pad, g[2] + pad, x0, nx)
                 j0, j1 = span(g[1] - pad, g[3] + pad, y0, ny)
                 solid[j0:j1, i0:i1] = True
-                continue
-            cx, cy, rr = g[0], g[1], g[2] + pad
-            i0, i1 = span(cx - rr, cx + rr, x0, nx)
-            j0, j1 = span(cy - rr, cy + rr, y0, ny)
-            if i0 >= i1 or j0 >= j1:
-                continue
-            # Distance from the centre to each cell rectangle (0 inside).
-            cx0 = x0 + np.arange(i0, i1) * res
-            cy0 = y0 + np.arange(j0, j1) * res
-            dx = np.maximum(np.maximum(cx0 - cx, cx - (cx0 + res)), 0.0)
-            dy = np.maximum(np.maximum(cy0 - cy, cy - (cy0 + res)), 0.0)
-            solid[j0:j1, i0:i1] |= dy[:, None] ** 2 + dx[None, :] ** 2 <= rr * rr
+            else:
+                discs.append((g[0], g[1], g[2] + pad))
+        if discs:
+            _mark_discs(solid, np.array(discs, dtype=float), x0, y0, res, self._inv)
         if solid.any():
-            edt = distance_transform_edt(~solid) * res
+            edt = np.sqrt(_squared_edt(solid)) * res
             bound = np.where(solid, 0.0, edt - math.sqrt(2.0) * res)
         else:
             bound = np.full(solid.shape, np.inf)
@@ -291,8 +367,9 @@ class ClearanceMap:
         self.solid = solid
         self._nx, self._ny = nx, ny
         # Plain nested lists: a lookup plus compare costs ~30 ns against ~170 ns
-        # for a numpy scalar (python -m timeit, 440 x 440 grid).
-        self._rows = self.bound.tolist()
+        # for a numpy scalar (python -m timeit, 440 x 440 grid). Rows are converted
+        # on first use: the lookups follow the robot, so most rows are never read.
+        self._rows: list = [None] * ny
 
     def at(self, x: float, y: float) -> float:
         """Lower bound of the distance from (x, y) to the mesh footprints [m]."""
@@ -304,5 +381,8 @@ class ClearanceMap:
             and x >= self.origin[0]
             and y >= self.origin[1]
         ):
-            return self._rows[iy][ix]
+            row = self._rows[iy]
+            if row is None:
+                row = self._rows[iy] = self.bound[iy].tolist()
+            return row[ix]
         return 0.0

@@ -286,6 +286,85 @@ class Simulator:
         # The kinematic body is placed in pybullet by each contact query that needs it.
         return self._collided
 
+    def drive(
+        self, v_cmd: float, w_cmd: float, n: int, goal_xy, tol: float
+    ) -> tuple[str, list[float]]:
+        """Up to `n` steps of (v_cmd, w_cmd), stopping at a collision or once the robot
+        centre is within `tol` of `goal_xy`; ("collision" | "success" | "", the planar
+        length [m] of each step taken, in order).
+
+        The same floats as `n` calls of `step(v_cmd, w_cmd, 1)` with the position
+        checked after each: a step's length and the goal distance are numpy's
+        (libm) hypot of the coordinate differences, which Python's math.hypot can
+        miss by an ulp, so math.hypot only rules out steps far from the goal.
+        """
+        if self._collided:
+            return "collision", []
+        gx, gy = float(goal_xy[0]), float(goal_xy[1])
+        near = float(tol) + 1e-9  # far above math.hypot's error against libm's
+        hyp = np.hypot
+        dxs: list[float] = []
+        dys: list[float] = []
+        outcome = ""
+        if self.dynamic:
+            for _ in range(n):
+                x0, y0 = self._x, self._y
+                collided = self.step(v_cmd, w_cmd, 1)
+                dxs.append(self._x - x0)
+                dys.append(self._y - y0)
+                if collided:
+                    outcome = "collision"
+                    break
+                dx, dy = self._x - gx, self._y - gy
+                if math.hypot(dx, dy) <= near and hyp(dx, dy) <= tol:
+                    outcome = "success"
+                    break
+            return outcome, hyp(dxs, dys).tolist()
+        if not (math.isfinite(v_cmd) and math.isfinite(w_cmd)):
+            raise ValueError(f"non-finite velocity command ({v_cmd}, {w_cmd})")
+        rb = self.robot
+        v_target = _clamp(float(v_cmd), rb.min_v, rb.max_v)
+        w_target = _clamp(float(w_cmd), -rb.max_w, rb.max_w)
+        dt = rb.dt
+        dv_max, dw_max = rb.acc_v * dt, rb.acc_w * dt
+        v, w = self._v, self._w
+        x, y, th = self._x, self._y, self._th
+        sin, cos, wrap = math.sin, math.cos, _wrap
+        for _ in range(n):
+            # The body of `step` for one step, with its state in locals.
+            lo, hi = v - dv_max, v + dv_max
+            v = lo if v_target < lo else hi if v_target > hi else v_target
+            lo, hi = w - dw_max, w + dw_max
+            w = lo if w_target < lo else hi if w_target > hi else w_target
+            x0, y0 = x, y
+            if abs(w) > 1e-9:
+                th1 = th + w * dt
+                r = v / w
+                x += r * (sin(th1) - sin(th))
+                y -= r * (cos(th1) - cos(th))
+                th = wrap(th1)
+            else:
+                x += v * dt * cos(th)
+                y += v * dt * sin(th)
+            self.time += dt
+            self._travel += abs(v) * dt
+            dxs.append(x - x0)
+            dys.append(y - y0)
+            if self._travel >= self._safe_travel:
+                self._x, self._y, self._th = x, y, th
+                if self._check_contact():
+                    self._collided = True
+                    outcome = "collision"
+                    break
+            dx, dy = x - gx, y - gy
+            if math.hypot(dx, dy) <= near and hyp(dx, dy) <= tol:
+                outcome = "success"
+                break
+        self._x, self._y, self._th = x, y, th
+        self._v = self._v_meas = v
+        self._w = self._w_meas = w
+        return outcome, hyp(dxs, dys).tolist()
+
     def _step_dynamic(self, v_target: float, w_target: float, n: int) -> bool:
         p, cid, rb = self._p, self._cid, self.robot
         dt = rb.dt
