@@ -123,7 +123,7 @@ def main() -> None:
     ap.add_argument("--cutoff", type=float, default=60.0)
     ap.add_argument("--seed0", type=int, default=0)
     ap.add_argument("overrides", nargs="*", help="extra Hydra overrides (train mode)")
-    a = ap.parse_args()
+    a = ap.parse_intermixed_args()
     if a.mode == "train":
         out = bench_train(a.rollouts or 40, a.actors, a.tuner, a.overrides)
     else:

@@ -134,7 +134,7 @@ class DQNSpec:
     batch_size: int = 128
     target_sync: int = 100  # gradient updates between target-network copies
     learning_starts: int = 500  # transitions stored before the first update
-    train_every: int = 1  # environment steps per gradient update
+    train_every: int = 4  # environment steps per gradient update
     grad_clip: float = 10.0  # max global gradient norm
     huber_delta: float = 1.0
     reward_scale: float = 0.01  # rewards are multiplied by this inside the TD target

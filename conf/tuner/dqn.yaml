@@ -15,7 +15,7 @@ dqn:
   batch_size: 128
   target_sync: 100
   learning_starts: 500
-  train_every: 1
+  train_every: 4  # decisions per gradient step: each transition is replayed ~32 times (batch 128)
   grad_clip: 10.0
   huber_delta: 1.0
   reward_scale: 0.01

@@ -5,7 +5,7 @@ executor; in-process for one actor) while the learner trains in this process.
 The learner consumes rollouts strictly in index order: it stores a rollout's
 transitions and takes its gradient steps (one per `train_every` transitions
 once `learning_starts` are stored), then hands the next rollout to the actors.
-Up to `2 * actors` rollouts are in flight, so an actor that finishes early
+Up to `8 * actors` rollouts are in flight, so an actor that finishes early
 takes queued work instead of waiting for the slowest rollout of a batch.
 
 Which policy a rollout uses is fixed by its index, never by timing (see
@@ -334,10 +334,17 @@ def policy_index(i: int, depth: int, checkpoint_every: int, warm_n: int, start: 
     return max(barrier, i - depth + 1)
 
 
+# Rollouts in flight per actor. Rollout lengths vary ~10x (a 60 s cut-off
+# against a 600 s timeout) and the learner consumes them in order, so while one
+# actor drives a long rollout the others need queued work. With 2 actors, 8 per
+# actor gave 1.2-1.3x the rollouts per hour of 2 per actor (bench_dqn, same
+# session); the policy a rollout acts with is then 15 rollouts old.
+IN_FLIGHT_PER_ACTOR = 8
+
+
 def in_flight(actors: int) -> int:
-    """Rollouts in flight with `actors` actor processes: a queued rollout per
-    actor keeps it busy while the learner waits for an older, slower one."""
-    return 1 if actors <= 1 else 2 * int(actors)
+    """Rollouts in flight with `actors` actor processes."""
+    return 1 if actors <= 1 else IN_FLIGHT_PER_ACTOR * int(actors)
 
 
 def train(

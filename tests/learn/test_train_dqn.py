@@ -20,6 +20,7 @@ TINY = [
     "tuner.dqn.actors=1",
     "tuner.dqn.episode_timeout=6",
     "tuner.dqn.learning_starts=2",
+    "tuner.dqn.train_every=1",
     "tuner.dqn.batch_size=4",
     "tuner.dqn.eps_decay_steps=8",
     "tuner.dqn.checkpoint_every=2",

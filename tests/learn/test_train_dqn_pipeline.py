@@ -30,7 +30,7 @@ def test_policy_index_lags_by_the_depth_and_stops_at_barriers():
     assert [policy_index(i, 4, 50, 7) for i in (6, 7, 8, 11)] == [3, 7, 7, 8]
     # A call that starts at 5 (an extended training) cannot use older snapshots.
     assert [policy_index(i, 4, 50, 0, start=5) for i in (5, 8, 9)] == [5, 5, 6]
-    assert in_flight(1) == 1 and in_flight(2) == 4
+    assert in_flight(1) == 1 and in_flight(2) == 16
 
 
 def _train(runs, extra, name="t"):
