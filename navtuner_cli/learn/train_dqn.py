@@ -1,7 +1,7 @@
 """DQN training: the learner loop of `navtuner train dqn`.
 
-Rollouts run in `tuner.dqn.actors` parallel actor processes (joblib's loky
-executor; in-process for one actor) while the learner trains in this process.
+Rollouts run in `tuner.dqn.actors` parallel actor processes (a loky process
+pool of their own; in-process for one actor) while the learner trains in this process.
 The learner consumes rollouts strictly in index order: it stores a rollout's
 transitions and takes its gradient steps (one per `train_every` transitions
 once `learning_starts` are stored), then hands the next rollout to the actors.
@@ -373,11 +373,13 @@ def train(
     pending: dict[int, object] = {}  # rollout index -> future (or result, in-process)
     try:
         if depth > 1:
-            from joblib.externals.loky import get_reusable_executor
+            # A private pool: loky's reusable executor is the one joblib.Parallel
+            # shares, and a sweep run later in this process must not inherit it.
+            from joblib.externals.loky import ProcessPoolExecutor
 
             from navtuner_cli.experiment.executors import THREAD_VARS
 
-            pool = get_reusable_executor(
+            pool = ProcessPoolExecutor(
                 max_workers=int(cfg.actors), env=dict.fromkeys(THREAD_VARS, "1")
             )
         nxt = start
@@ -412,13 +414,16 @@ def train(
         if start >= total and not trainer.model_path.is_file():
             trainer.checkpoint()
     except BaseException:
-        if pool is not None and pending:
+        if pool is not None:
             # Rollouts still running belong to an abandoned training: stop them.
             for f in pending.values():
                 f.cancel()
             pool.shutdown(wait=False, kill_workers=True)
+            pool = None
         raise
     finally:
+        if pool is not None:
+            pool.shutdown(wait=True)
         trainer.close()
     curves = None
     if plot and trainer.rows:

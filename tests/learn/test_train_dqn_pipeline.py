@@ -77,3 +77,10 @@ def test_two_actor_training_is_reproducible_and_resumes_exactly(straight, tmp_pa
         assert ref.keys() == w.keys()
         for k in ref:
             assert torch.equal(ref[k], w[k]), k
+
+
+def test_a_sweep_after_training_gets_a_working_joblib_pool(straight):
+    # Training's actor pool is its own: joblib's shared loky executor still works.
+    from joblib import Parallel, delayed
+
+    assert Parallel(n_jobs=2, backend="loky")(delayed(abs)(-i) for i in range(4)) == [0, 1, 2, 3]
