@@ -138,6 +138,20 @@ def scan_changes(
     return cleared[:nc].copy(), marked[:nm].copy()
 
 
+@njit(cache=True, inline="always")
+def _stamp(dist, cost, uy, ux, nx, ny, kdy, kdx, kd, kc, k0):
+    """Lower distance and cost around lethal cell (uy, ux) with its kernel from entry k0."""
+    for k in range(k0, kd.shape[0]):
+        jy = uy + kdy[k]
+        jx = ux + kdx[k]
+        if jy < 0 or jy >= ny or jx < 0 or jx >= nx:
+            continue
+        v = jy * nx + jx
+        if kd[k] < dist[v]:
+            dist[v] = kd[k]
+            cost[v] = kc[k]
+
+
 @njit(cache=True)
 def apply_changes(lethal, dist, cost, nx, ny, cleared, marked, kdy, kdx, kd, kc, dirty, dirty_id):
     """Set `cleared` cells free and `marked` cells lethal; update distance and cost.
@@ -202,16 +216,7 @@ def apply_changes(lethal, dist, cost, nx, ny, cleared, marked, kdy, kdx, kd, kc,
     for i in range(marked.shape[0]):
         u = marked[i]
         uy = u // nx
-        ux = u - uy * nx
-        for k in range(nk):
-            jy = uy + kdy[k]
-            jx = ux + kdx[k]
-            if jy < 0 or jy >= ny or jx < 0 or jx >= nx:
-                continue
-            v = jy * nx + jx
-            if kd[k] < dist[v]:
-                dist[v] = kd[k]
-                cost[v] = kc[k]
+        _stamp(dist, cost, uy, u - uy * nx, nx, ny, kdy, kdx, kd, kc, 0)
     if by1 < 0:
         return -1, -1, -1, -1
     return by0, by1 + 1, bx0, bx1 + 1
@@ -224,7 +229,6 @@ def inflate_all(lethal, dist, cost, nx, ny, kdy, kdx, kd, kc):
     kernel: the nearest lethal cell of a free cell is one of them (a lethal cell
     with all four neighbours lethal has a neighbour closer to any free cell), so
     the result equals the exact Euclidean transform cut at the kernel radius."""
-    nk = kd.shape[0]
     for uy in range(ny):
         for ux in range(nx):
             u = uy * nx + ux
@@ -239,15 +243,7 @@ def inflate_all(lethal, dist, cost, nx, ny, kdy, kdx, kd, kc):
                 and (ux == nx - 1 or lethal[u + 1])
             ):
                 continue
-            for k in range(1, nk):
-                jy = uy + kdy[k]
-                jx = ux + kdx[k]
-                if jy < 0 or jy >= ny or jx < 0 or jx >= nx:
-                    continue
-                v = jy * nx + jx
-                if kd[k] < dist[v]:
-                    dist[v] = kd[k]
-                    cost[v] = kc[k]
+            _stamp(dist, cost, uy, ux, nx, ny, kdy, kdx, kd, kc, 1)
 
 
 @njit(cache=True)

@@ -20,7 +20,6 @@ Inflation is incremental: only the kernel neighbourhood of changed cells is touc
 from __future__ import annotations
 
 import numpy as np
-from scipy import ndimage
 
 from navtuner_cli.nav import _numba_costmap as _k
 from navtuner_cli.worlds.grid import Grid
@@ -96,7 +95,8 @@ class Costmap:
 
     def _recompute_all(self):
         """Distance and cost of every cell from scratch: the kernel stamped from every
-        lethal cell on an obstacle's boundary, the same floats as `_edt_all`."""
+        lethal cell on an obstacle's boundary: the exact Euclidean transform cut at the
+        kernel radius, float for float (tests/nav/test_exact_kernels.py)."""
         ny, nx = self.lethal.shape
         self.dist.fill(np.inf)
         self.cost.fill(0.0)
@@ -104,18 +104,6 @@ class Costmap:
             self.lethal.reshape(-1), self.dist.reshape(-1), self.cost.reshape(-1), nx, ny,
             self._kdy, self._kdx, self._kd, self._kc,
         )  # fmt: skip
-
-    def _edt_all(self):
-        """Distance and cost of every cell from scratch (exact Euclidean transform)."""
-        if self.lethal.any():
-            d = ndimage.distance_transform_edt(~self.lethal) * self.resolution
-        else:
-            d = np.full(self.lethal.shape, np.inf)
-        d = np.where(d <= self._radius, d, np.inf)
-        self.dist[...] = d.astype(np.float32)
-        self.cost[...] = inflation_cost(
-            d, self.robot_radius, self.inflation_radius, self.cost_scaling
-        )
 
     # ------------------------------------------------------------------ updates
     def update(self, pose, ranges, angles, range_max, range_min: float = 0.0) -> bool:

@@ -10,7 +10,7 @@ from scipy import ndimage
 
 from navtuner_cli.nav import _numba_costmap as _k
 from navtuner_cli.nav import _numba_search as _s
-from navtuner_cli.nav.costmap import Costmap
+from navtuner_cli.nav.costmap import Costmap, inflation_cost
 from navtuner_cli.nav.global_planner import GlobalPlanner, warmup
 from navtuner_cli.nav.navigator import _path_ahead_blocked
 from navtuner_cli.nav.reference import inflated_blocked
@@ -33,13 +33,22 @@ def _costmap(lethal, params, origin=(0.0, 0.0)):
     return Costmap(grid, robot_radius=rr, inflation_radius=ir, cost_scaling=cs)
 
 
+def _edt_reference(cm):
+    """(dist, cost) of every cell by the exact Euclidean transform, cut at the kernel radius."""
+    if cm.lethal.any():
+        d = ndimage.distance_transform_edt(~cm.lethal) * cm.resolution
+    else:
+        d = np.full(cm.lethal.shape, np.inf)
+    d = np.where(d <= cm._radius, d, np.inf)
+    cost = inflation_cost(d, cm.robot_radius, cm.inflation_radius, cm.cost_scaling)
+    return d.astype(np.float32), np.asarray(cost, dtype=np.float32)
+
+
 def _assert_equals_edt(cm):
-    """`dist`/`cost` of `cm` (as built by `inflate_all`) equal `_edt_all`'s, exactly."""
-    dist, cost = cm.dist.copy(), cm.cost.copy()
-    cm._edt_all()
-    np.testing.assert_array_equal(dist, cm.dist)
-    np.testing.assert_array_equal(cost, cm.cost)
-    cm._recompute_all()  # leave the costmap as built
+    """`dist`/`cost` of `cm` (as built by `inflate_all`) equal the EDT's, exactly."""
+    dist, cost = _edt_reference(cm)
+    np.testing.assert_array_equal(cm.dist, dist)
+    np.testing.assert_array_equal(cm.cost, cost)
 
 
 def _random_grids(rng):

@@ -8,6 +8,7 @@ import math
 import numpy as np
 import pytest
 from scipy.ndimage import distance_transform_edt
+from sim_worlds import room
 
 from navtuner_cli.sim.geometry import (
     _FAR,
@@ -18,7 +19,7 @@ from navtuner_cli.sim.geometry import (
 )
 from navtuner_cli.sim.simulator import Simulator
 from navtuner_cli.spec import RobotSpec, SensorSpec
-from navtuner_cli.worlds.base import Obstacle, World
+from navtuner_cli.worlds.base import Obstacle
 
 # ------------------------------------------------------------------ distance transform
 
@@ -158,20 +159,6 @@ def test_clearance_map_equals_scipy_construction(case):
 # ------------------------------------------------------------------ drive
 
 
-def _room(obstacles=(), half=3.0, goal=(1.0, 1.0)):
-    t = 0.1
-    walls = np.array(
-        [
-            [-half, -half, half, -half + t],
-            [-half, half - t, half, half],
-            [-half, -half, -half + t, half],
-            [half - t, -half, half, half],
-        ]
-    )
-    return World("room", (-half, -half, half, half), walls, list(obstacles), (0.0, 0.0, 0.0),
-                 goal, 0, 0, 0)  # fmt: skip
-
-
 def _stepwise_cycle(sim, v, w, n, goal, tol):
     """The episode loop before `drive`: one step at a time, length and goal checked."""
     steps, outcome = [], ""
@@ -205,7 +192,7 @@ def _state(sim):
 
 @pytest.fixture(scope="module")
 def sims():
-    world = _room([Obstacle("box_030", 2.0, 0.0, 0.3), Obstacle("cylinder_r015", -1.0, 1.5, 0.3)])
+    world = room([Obstacle("box_030", 2.0, 0.0, 0.3), Obstacle("cylinder_r015", -1.0, 1.5, 0.3)])
     a = Simulator(world, RobotSpec(), SensorSpec(rays=8))
     b = Simulator(world, RobotSpec(), SensorSpec(rays=8))
     yield a, b
@@ -310,7 +297,7 @@ def test_drive_collides_mid_cycle(sims):
 
 
 def test_drive_equals_steps_in_dynamic_mode():
-    world = _room(half=4.0)
+    world = room(half=4.0)
     a, b, c = (Simulator(world, RobotSpec(mode="dynamic"), SensorSpec(rays=8)) for _ in range(3))
     try:
         pose, cmds = (-1.0, -1.0, 0.0), [(0.3, 0.4, 10), (0.4, -0.2, 10)] * 3

@@ -4,31 +4,14 @@ import math
 
 import numpy as np
 import pytest
+from sim_worlds import room
 
 from navtuner_cli.sim.geometry import prism_error, prism_sides
 from navtuner_cli.sim.simulator import Simulator
 from navtuner_cli.spec import RobotSpec, SensorSpec
-from navtuner_cli.worlds.base import Obstacle, World
+from navtuner_cli.worlds.base import Obstacle
 
 R = 0.177  # robot radius [m]
-
-
-def room(obstacles=(), half=3.0, holes=None, start=(0.0, 0.0, 0.0)):
-    t = 0.1
-    walls = np.array(
-        [
-            [-half, -half, half, -half + t],
-            [-half, half - t, half, half],
-            [-half, -half, -half + t, half],
-            [half - t, -half, half, half],
-        ]
-    )
-    w = World(
-        "room", (-half, -half, half, half), walls, list(obstacles), start, (1.0, 1.0), 0, 0, 0
-    )
-    if holes is not None:
-        w.holes = np.asarray(holes, float)
-    return w
 
 
 @pytest.fixture
