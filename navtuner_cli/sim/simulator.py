@@ -258,32 +258,7 @@ class Simulator:
         w_target = _clamp(float(w_cmd), -rb.max_w, rb.max_w)
         if self.dynamic:
             return self._step_dynamic(v_target, w_target, n)
-        dt = rb.dt
-        dv_max, dw_max = rb.acc_v * dt, rb.acc_w * dt
-        v, w = self._v, self._w
-        x, y, th = self._x, self._y, self._th
-        for _ in range(n):
-            v = _clamp(v_target, v - dv_max, v + dv_max)
-            w = _clamp(w_target, w - dw_max, w + dw_max)
-            # Exact unicycle arc for constant (v, w) over the step.
-            if abs(w) > 1e-9:
-                th1 = th + w * dt
-                r = v / w
-                x += r * (math.sin(th1) - math.sin(th))
-                y -= r * (math.cos(th1) - math.cos(th))
-                th = _wrap(th1)
-            else:
-                x += v * dt * math.cos(th)
-                y += v * dt * math.sin(th)
-            self.time += dt
-            self._travel += abs(v) * dt
-            self._x, self._y, self._th = x, y, th
-            if self._travel >= self._safe_travel and self._check_contact():
-                self._collided = True
-                break
-        self._v = self._v_meas = v
-        self._w = self._w_meas = w
-        # The kinematic body is placed in pybullet by each contact query that needs it.
+        self._kinematic(v_target, w_target, n)
         return self._collided
 
     def drive(
@@ -325,18 +300,30 @@ class Simulator:
         rb = self.robot
         v_target = _clamp(float(v_cmd), rb.min_v, rb.max_v)
         w_target = _clamp(float(w_cmd), -rb.max_w, rb.max_w)
+        outcome = self._kinematic(v_target, w_target, n, (gx, gy), tol, (dxs, dys))
+        return outcome, hyp(dxs, dys).tolist()
+
+    def _kinematic(self, v_target, w_target, n, goal=None, tol=0.0, steps=None) -> str:
+        """`n` kinematic steps toward the clamped targets (the body of `step` and
+        `drive`), stopping at a collision or, with `goal`, within `tol` of it; appends
+        each step's (dx, dy) to the lists `steps` when given. Returns "collision",
+        "success" or ""."""
+        rb = self.robot
         dt = rb.dt
         dv_max, dw_max = rb.acc_v * dt, rb.acc_w * dt
         v, w = self._v, self._w
         x, y, th = self._x, self._y, self._th
         sin, cos, wrap = math.sin, math.cos, _wrap
+        if goal is not None:
+            gx, gy = goal
+            near = float(tol) + 1e-9  # far above math.hypot's error against libm's
+            hyp = np.hypot
+        outcome = ""
         for _ in range(n):
-            # The body of `step` for one step, with its state in locals.
-            lo, hi = v - dv_max, v + dv_max
-            v = lo if v_target < lo else hi if v_target > hi else v_target
-            lo, hi = w - dw_max, w + dw_max
-            w = lo if w_target < lo else hi if w_target > hi else w_target
+            v = _clamp(v_target, v - dv_max, v + dv_max)
+            w = _clamp(w_target, w - dw_max, w + dw_max)
             x0, y0 = x, y
+            # Exact unicycle arc for constant (v, w) over the step.
             if abs(w) > 1e-9:
                 th1 = th + w * dt
                 r = v / w
@@ -348,22 +335,25 @@ class Simulator:
                 y += v * dt * sin(th)
             self.time += dt
             self._travel += abs(v) * dt
-            dxs.append(x - x0)
-            dys.append(y - y0)
+            if steps is not None:
+                steps[0].append(x - x0)
+                steps[1].append(y - y0)
             if self._travel >= self._safe_travel:
                 self._x, self._y, self._th = x, y, th
                 if self._check_contact():
                     self._collided = True
                     outcome = "collision"
                     break
-            dx, dy = x - gx, y - gy
-            if math.hypot(dx, dy) <= near and hyp(dx, dy) <= tol:
-                outcome = "success"
-                break
+            if goal is not None:
+                dx, dy = x - gx, y - gy
+                if math.hypot(dx, dy) <= near and hyp(dx, dy) <= tol:
+                    outcome = "success"
+                    break
         self._x, self._y, self._th = x, y, th
         self._v = self._v_meas = v
         self._w = self._w_meas = w
-        return outcome, hyp(dxs, dys).tolist()
+        # The kinematic body is placed in pybullet by each contact query that needs it.
+        return outcome
 
     def _step_dynamic(self, v_target: float, w_target: float, n: int) -> bool:
         p, cid, rb = self._p, self._cid, self.robot
