@@ -12,7 +12,7 @@
 Record before an optimisation, check after it. The cases cover maze clutter
 at three densities, the empty maze, office, campus, non-uniform density,
 non-default fixed parameters, the no-progress cut-off and the dynamic robot
-(35 episodes, 20-22 s on 2 cores).
+(37 episodes, 15-22 s on 2 cores).
 """
 
 from __future__ import annotations
@@ -30,7 +30,9 @@ def cases() -> list[list[str]]:
     out = []
     for rho in (0.75, 1.0, 1.5):
         for s in range(6):
-            out.append(["world=maze", "obstacles.fraction=1.0", f"obstacles.rho={rho}", f"seed={s}"])
+            out.append(
+                ["world=maze", "obstacles.fraction=1.0", f"obstacles.rho={rho}", f"seed={s}"]
+            )
     out += [["world=maze", f"seed={s}"] for s in range(4)]
     out += [
         ["world=office", "obstacles.fraction=0.5", "episode.timeout=60", f"seed={s}"]
@@ -46,6 +48,24 @@ def cases() -> list[list[str]]:
     out.append(
         ["world=maze", "obstacles.fraction=1.0", "seed=3",
          "tuner.params.max_depth=1.5", "tuner.params.planner_frequency=0.0625"]
+    )  # fmt: skip
+    sel = [
+        "tuner.params.selection_cost_hysteresis=1.4",
+        "tuner.params.selection_prefer_initial_plan=0.25",
+    ]
+    out.append(
+        [
+            "world=maze",
+            "obstacles.fraction=1.0",
+            "seed=1",
+            *sel,
+            "tuner.params.switching_blocking_period=2.0",
+        ]
+    )
+    out.append(
+        ["world=maze", "obstacles.fraction=1.0", "obstacles.rho=0.75", "seed=2",
+         "tuner.params.inflation_dist=0.6", "tuner.params.feasibility_check_no_poses=15",
+         "tuner.params.selection_cost_hysteresis=0.5", "tuner.params.switching_blocking_period=1.0"]
     )  # fmt: skip
     out.append(["world=maze", "obstacles.fraction=1.0", "seed=4", "episode.no_progress_timeout=20"])
     out.append(
