@@ -51,6 +51,7 @@ Each `plan()` cycle:
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -122,6 +123,16 @@ def _path_ahead(path, px, py, c, s, radius):
             cut = k - 1
             break
     return i_r, out[:k], cut
+
+
+@njit(cache=True)
+def _atan2(y, x):
+    """Element-wise arctan2 with the C library's atan2 (what compiled code computes;
+    numpy's own vectorised arctan2 can differ from it in the last bit)."""
+    out = np.empty(y.shape[0])
+    for i in range(y.shape[0]):
+        out[i] = np.arctan2(y[i], x[i])
+    return out
 
 
 @njit(cache=True)
@@ -259,7 +270,9 @@ def _cut_at_radius(path_r: np.ndarray, radius: float, k: int | None = None) -> n
     a, b = path_r[k - 1], path_r[k]
     # the point where the segment a-b crosses the circle
     d = b - a
-    qa, qb, qc = d @ d, 2 * a @ d, a @ a - radius * radius
+    qa = d[0] * d[0] + d[1] * d[1]
+    qb = 2.0 * (a[0] * d[0] + a[1] * d[1])
+    qc = (a[0] * a[0] + a[1] * a[1]) - radius * radius
     t = (-qb + np.sqrt(max(qb * qb - 4 * qa * qc, 0.0))) / (2 * qa) if qa > 0 else 0.0
     out = path_r[: k + 1].copy()
     out[k] = a + min(max(t, 0.0), 1.0) * d
@@ -301,12 +314,12 @@ class LocalPlanner:
         ids = [-1] * len(gaps)
         if self._classes and gaps:
             g = _points_to_robot(self._class_goals, pose[0], pose[1], c, s)
-            ang = np.arctan2(g[:, 1], g[:, 0])
+            ang = _atan2(g[:, 1].copy(), g[:, 0].copy())
             bounds = np.array([(gap.right, gap.left) for gap in gaps], dtype=np.int64)
             ci, k = _class_pairs(ang, bounds, n_bins, 2 * np.pi / n_bins, margin)
             if ci.size:
-                dang = np.arctan2(goals[k, 1], goals[k, 0]) - ang[ci]
-                diff = np.abs(np.arctan2(np.sin(dang), np.cos(dang)))
+                dang = _atan2(goals[k, 1], goals[k, 0]) - ang[ci]
+                diff = np.abs(_atan2(np.sin(dang), np.cos(dang)))
                 cid = np.array([c for c, _ in self._classes])[ci]
                 used = set()
                 # nearest goal angle first (ties: lower gap index, then lower class id)
@@ -478,13 +491,13 @@ class LocalPlanner:
         chord = float(np.hypot(x1, y1))
         if chord < 1e-6:
             return 0.0, 0.0
-        phi = float(np.arctan2(y1, x1))
+        phi = math.atan2(y1, x1)
         # Heading to a point a little ahead on the band, robust to the optimiser
         # nudging pose 1 around when an obstacle is close.
         reach = np.hypot(band[:n, 0], band[:n, 1])
         far = reach >= self.spec.turn_lookahead
         k = int(np.argmax(far)) if far.any() else n - 1
-        ahead = float(np.arctan2(band[k, 1], band[k, 0]))
+        ahead = math.atan2(band[k, 1], band[k, 0])
         if abs(ahead) > 0.5 * np.pi:  # the band leaves behind the robot: turn in place
             # Keep the turning direction while the target stays roughly behind,
             # so the robot does not dither around +-pi.
