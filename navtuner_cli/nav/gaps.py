@@ -288,9 +288,14 @@ def find_gaps(
     if not (ranges < radius).any():
         return []
     max_bins = max(int(round(max_width / (2.0 * np.pi / n))), 1)
-    lefts, rights, goal_bins, kinds, goals, left_pts, right_pts = _find(
-        np.ascontiguousarray(ranges), radius, float(inflation), max_bins
-    )
+    arrays = _find(np.ascontiguousarray(ranges), radius, float(inflation), max_bins)
+    return gaps_from_arrays(*arrays, n)
+
+
+def gaps_from_arrays(
+    lefts, rights, goal_bins, kinds, goals, left_pts, right_pts, n_bins
+) -> list[Gap]:
+    """`Gap` objects from the arrays `_find` returns."""
     return [
         Gap(
             left=left,
@@ -300,7 +305,7 @@ def find_gaps(
             left_point=left_pts[k],
             right_point=right_pts[k],
             kind=_KINDS[kind],
-            n_bins=n,
+            n_bins=n_bins,
         )
         for k, (left, right, gb, kind) in enumerate(
             zip(lefts.tolist(), rights.tolist(), goal_bins.tolist(), kinds.tolist(), strict=True)

@@ -230,6 +230,15 @@ class GlobalPlanner:
             xy, self._field, float(origin[0]), float(origin[1]), float(cm.grid.resolution), nx, ny
         )
 
+    def field_lookup(self):
+        """The navigation function as `LocalPlanner.plan` reads it: (values (ny * nx,),
+        origin x, origin y, resolution, nx, ny); values are inf where no plan has
+        reached yet (everywhere before the first plan), as `cost_to_go` gives them."""
+        cm = self.costmap
+        ny, nx = cm.cost.shape
+        origin = cm.grid.origin
+        return self._field, float(origin[0]), float(origin[1]), float(cm.grid.resolution), nx, ny
+
     def plan(self, start_xy) -> Plan | None:
         """Optimal path from `start_xy` to the goal on the current costmap, or None."""
         cm = self.costmap

@@ -115,7 +115,7 @@ class Navigator:
             self.egocircle.set_static(self._map_points(pose))
         local = self.local_planner.plan(
             t, pose, velocity, self.egocircle, self.path, self.goal,
-            cost_to_go=self.global_planner.cost_to_go if self.plan is not None else None,
+            field=self.global_planner.field_lookup() if self.plan is not None else None,
         )  # fmt: skip
         tm["local_planner"] += time.perf_counter() - l0
         v, w = local.v, local.w
