@@ -14,9 +14,9 @@ raising, so world generation can use it to reject start/goal pairs.
 from __future__ import annotations
 
 import numpy as np
-from scipy import ndimage
 
 from navtuner_cli.nav.global_planner import grid_shortest_path
+from navtuner_cli.worlds import raster
 from navtuner_cli.worlds.grid import Grid
 
 
@@ -26,29 +26,20 @@ def inflated_blocked(grid: Grid, robot_radius: float) -> np.ndarray:
     A dilation by the disc of cell offsets (dy, dx) with sqrt(dy^2 + dx^2) * res <=
     robot_radius: the same test, in the same floats, as the Euclidean distance
     transform's sqrt(dy^2 + dx^2) of the nearest occupied cell times res (both sides
-    are monotonic in dy^2 + dx^2), for a few shifted ORs instead of a full transform.
+    are monotonic in dy^2 + dx^2), for a compiled dilation instead of a full transform.
     """
     occ = np.asarray(grid.data, dtype=bool)
     if not occ.any():
         return occ.copy()
     res = float(grid.resolution)
     r = float(robot_radius)
-    out = occ.copy()
-    if not r >= 0.0:
-        return ndimage.distance_transform_edt(~occ) * res <= r
+    if not r >= 0.0:  # negative or NaN: no distance is within reach
+        return np.zeros_like(occ)
     ny, nx = occ.shape
     n = min(int(np.floor(r / res)) + 1, max(ny, nx))
-    for dy in range(-n, n + 1):
-        for dx in range(-n, n + 1):
-            if (dy == 0 and dx == 0) or not np.sqrt(float(dy * dy + dx * dx)) * res <= r:
-                continue
-            if abs(dy) >= ny or abs(dx) >= nx:
-                continue
-            # out[y, x] |= occ[y + dy, x + dx] where both lie on the grid
-            out[max(-dy, 0) : ny - max(dy, 0), max(-dx, 0) : nx - max(dx, 0)] |= occ[
-                max(dy, 0) : ny + min(dy, 0), max(dx, 0) : nx + min(dx, 0)
-            ]
-    return out
+    d = np.arange(n + 1, dtype=np.int64)
+    d2 = (d[:, None] * d[:, None] + d[None, :] * d[None, :]).astype(np.float64)
+    return raster.dilate(occ, raster.row_reach(np.sqrt(d2) * res <= r))
 
 
 def reference_path(true_grid: Grid, start_xy, goal_xy, robot_radius: float):

@@ -22,6 +22,7 @@ import numpy as np
 from numba import njit
 
 from navtuner_cli.worlds.base import Obstacle
+from navtuner_cli.worlds.raster import paint_rects
 
 _COORD_DECIMALS = 6  # coordinates equal to 1 um are one grid line when merging
 _FAR = 2.0**52  # "no solid cell" in the squared distance transform
@@ -52,41 +53,51 @@ def solid_rectangles(walls, holes=None) -> np.ndarray:
     both = np.vstack([walls, holes]).round(_COORD_DECIMALS)
     xs = np.unique(np.concatenate([both[:, 0], both[:, 2]]))
     ys = np.unique(np.concatenate([both[:, 1], both[:, 3]]))
-    solid = np.zeros((len(ys) - 1, len(xs) - 1), dtype=bool)
+    walls = walls.round(_COORD_DECIMALS)
+    holes = holes.round(_COORD_DECIMALS)
+    holes = holes[(holes[:, 2] > holes[:, 0]) & (holes[:, 3] > holes[:, 1])]
+    cells = _greedy_cover(
+        len(ys) - 1,
+        len(xs) - 1,
+        np.searchsorted(xs, walls[:, [0, 2]]),
+        np.searchsorted(ys, walls[:, [1, 3]]),
+        np.searchsorted(xs, holes[:, [0, 2]]).reshape(-1, 2),
+        np.searchsorted(ys, holes[:, [1, 3]]).reshape(-1, 2),
+    )
+    return np.column_stack(
+        [xs[cells[:, 0]], ys[cells[:, 1]], xs[cells[:, 2]], ys[cells[:, 3]]]
+    ).reshape(-1, 4)
 
-    def cells(r):
-        i0, i1 = np.searchsorted(xs, r[[0, 2]])
-        j0, j1 = np.searchsorted(ys, r[[1, 3]])
-        return slice(j0, j1), slice(i0, i1)
 
-    for r in walls.round(_COORD_DECIMALS):
-        solid[cells(r)] = True
-    for r in holes.round(_COORD_DECIMALS):
-        if r[2] > r[0] and r[3] > r[1]:
-            solid[cells(r)] = False
-
-    out = []
-    todo = solid.copy()
-    ny, nx = todo.shape
+@njit(cache=True)
+def _greedy_cover(ny, nx, wall_i, wall_j, hole_i, hole_j):
+    """(M, 4) int64 cell ranges i0, j0, i1, j1 of the greedy cover of the compressed
+    grid: wall cell ranges [i0, i1) x [j0, j1) set, then hole ranges cleared; each
+    solid row run, in row-major order, grows upward while the same run stays solid."""
+    solid = np.zeros((ny, nx), dtype=np.bool_)
+    for k in range(wall_i.shape[0]):
+        solid[wall_j[k, 0] : wall_j[k, 1], wall_i[k, 0] : wall_i[k, 1]] = True
+    for k in range(hole_i.shape[0]):
+        solid[hole_j[k, 0] : hole_j[k, 1], hole_i[k, 0] : hole_i[k, 1]] = False
+    out = np.empty((ny * nx, 4), dtype=np.int64)
+    n = 0
     for j in range(ny):
-        row = todo[j]
-        if not row.any():
-            continue
         i = 0
         while i < nx:
-            if not row[i]:
+            if not solid[j, i]:
                 i += 1
                 continue
             i1 = i
-            while i1 < nx and row[i1]:
+            while i1 < nx and solid[j, i1]:
                 i1 += 1
             j1 = j + 1
-            while j1 < ny and todo[j1, i:i1].all():
+            while j1 < ny and solid[j1, i:i1].all():
                 j1 += 1
-            todo[j:j1, i:i1] = False
-            out.append((xs[i], ys[j], xs[i1], ys[j1]))
+            solid[j:j1, i:i1] = False
+            out[n, 0], out[n, 1], out[n, 2], out[n, 3] = i, j, i1, j1
+            n += 1
             i = i1
-    return np.asarray(out, dtype=float).reshape(-1, 4)
+    return out[:n]
 
 
 @functools.lru_cache(maxsize=256)
@@ -112,31 +123,29 @@ def prism_error(radius: float, sides: int) -> float:
     return radius * math.tan(math.pi / (2 * sides)) ** 2
 
 
-def _box_triangles(x0, y0, x1, y1, z0, z1, caps=True):
-    v = np.array(
-        [
-            [x0, y0, z0], [x1, y0, z0], [x1, y1, z0], [x0, y1, z0],
-            [x0, y0, z1], [x1, y0, z1], [x1, y1, z1], [x0, y1, z1],
-        ]
-    )  # fmt: skip
-    f = np.array(
-        [
-            [0, 2, 1], [0, 3, 2],  # bottom
-            [4, 5, 6], [4, 6, 7],  # top
-            [0, 1, 5], [0, 5, 4],
-            [1, 2, 6], [1, 6, 5],
-            [2, 3, 7], [2, 7, 6],
-            [3, 0, 4], [3, 4, 7],
-        ]
-    )  # fmt: skip
-    return v, (f if caps else f[4:])
+# Box corners: bit 0 of the corner picks x1 over x0, bit 1 y1, bit 2 the top.
+_BOX_X = np.array([0, 1, 1, 0, 0, 1, 1, 0], dtype=bool)
+_BOX_Y = np.array([0, 0, 1, 1, 0, 0, 1, 1], dtype=bool)
+_BOX_FACES = np.array(
+    [
+        [0, 2, 1], [0, 3, 2],  # bottom
+        [4, 5, 6], [4, 6, 7],  # top
+        [0, 1, 5], [0, 5, 4],
+        [1, 2, 6], [1, 6, 5],
+        [2, 3, 7], [2, 7, 6],
+        [3, 0, 4], [3, 4, 7],
+    ]
+)  # fmt: skip
 
 
-def _prism_triangles(cx, cy, r_out, sides, z0, z1, caps=True):
-    v, f = _prism_template(float(r_out), int(sides), float(z0), float(z1), bool(caps))
-    # Adding the centre to a template centred on 0 gives the same floats as
-    # building the ring around (cx, cy) directly: cx + r cos(a) == r cos(a) + cx.
-    return v + np.array([cx, cy, 0.0]), f
+def _box_vertices(r: np.ndarray, z0: float, z1: float) -> np.ndarray:
+    """(K, 8, 3) corners of the boxes over the (K, 4) rectangles: bottom ring, then top."""
+    v = np.empty((len(r), 8, 3))
+    v[:, :, 0] = np.where(_BOX_X, r[:, 2:3], r[:, 0:1])
+    v[:, :, 1] = np.where(_BOX_Y, r[:, 3:4], r[:, 1:2])
+    v[:, :4, 2] = z0
+    v[:, 4:, 2] = z1
+    return v
 
 
 @functools.lru_cache(maxsize=64)
@@ -171,9 +180,16 @@ def obstacle_footprint(ob: Obstacle, tol: float = 0.01) -> tuple[str, tuple]:
     if ob.shape == "box":
         h = 0.5 * ob.size
         return "rect", (ob.x - h, ob.y - h, ob.x + h, ob.y + h)
-    r = 0.5 * ob.size
+    r_out, n = _prism_of(ob.size, tol)
+    return "poly", (ob.x, ob.y, r_out, n)
+
+
+@functools.lru_cache(maxsize=256)
+def _prism_of(size: float, tol: float) -> tuple[float, int]:
+    """(circumradius, sides) of the prism of a cylinder of diameter `size`."""
+    r = 0.5 * size
     n = prism_sides(r, tol)
-    return "poly", (ob.x, ob.y, prism_radius(r, n), n)
+    return prism_radius(r, n), n
 
 
 def world_mesh(
@@ -189,25 +205,51 @@ def world_mesh(
     balanced prisms (`prism_sides` with `tol`). `caps=False` leaves out the top
     and bottom faces, which horizontal rays and an upright robot never touch
     (half the triangles of a prism, ~10 % off a scan).
+    Solids follow in order, walls first, then the obstacles; each solid's vertices
+    and triangles form one block, and the blocks are built per kind at once.
     """
-    verts, faces, base = [], [], 0
-    for r in _as_rects(rects):
-        v, f = _box_triangles(r[0], r[1], r[2], r[3], 0.0, height, caps)
-        verts.append(v)
-        faces.append(f + base)
-        base += len(v)
+    rects = _as_rects(rects)
+    kinds: list = [None] * len(rects)  # per solid: None (box) or (circumradius, sides)
+    boxes, centres = [], []  # obstacle boxes, prism centres, in order
     for ob in obstacles:
         kind, g = obstacle_footprint(ob, tol)
         if kind == "rect":
-            v, f = _box_triangles(*g, 0.0, height, caps)
+            boxes.append(g)
+            kinds.append(None)
         else:
-            v, f = _prism_triangles(g[0], g[1], g[2], g[3], 0.0, height, caps)
-        verts.append(v)
-        faces.append(f + base)
-        base += len(v)
-    if not verts:
+            centres.append((g[0], g[1], 0.0))
+            kinds.append((float(g[2]), int(g[3])))
+    if not kinds:
         return np.zeros((0, 3)), np.zeros(0, dtype=np.int32)
-    return np.vstack(verts), np.vstack(faces).astype(np.int32).ravel()
+    z1 = float(height)
+    box_f = _BOX_FACES if caps else _BOX_FACES[4:]
+    templates = {k: _prism_template(k[0], k[1], 0.0, z1, bool(caps)) for k in set(kinds) - {None}}
+    n_v = np.array([8 if k is None else len(templates[k][0]) for k in kinds])
+    n_f = np.array([len(box_f) if k is None else len(templates[k][1]) for k in kinds])
+    v_at = np.concatenate([[0], np.cumsum(n_v)])
+    f_at = np.concatenate([[0], np.cumsum(n_f)])
+    verts = np.empty((v_at[-1], 3))
+    faces = np.empty((f_at[-1], 3), dtype=np.int64)
+    groups: dict = {}
+    for i, k in enumerate(kinds):
+        groups.setdefault(k, []).append(i)
+    centres = np.asarray(centres, dtype=float).reshape(-1, 3)
+    prism_row = np.cumsum([k is not None for k in kinds]) - 1  # solid -> row of `centres`
+    for k, members in groups.items():
+        idx = np.asarray(members)
+        if k is None:
+            v = _box_vertices(np.vstack([rects, _as_rects(boxes)]), 0.0, z1)
+            f = box_f
+        else:
+            tv, f = templates[k]
+            # Adding the centre to a template centred on 0 gives the same floats as
+            # building the ring around (cx, cy) directly: cx + r cos(a) == r cos(a) + cx.
+            v = tv[None] + centres[prism_row[idx]][:, None, :]
+        rows = v_at[idx][:, None] + np.arange(v.shape[1])
+        verts[rows.ravel()] = v.reshape(-1, 3)
+        frows = f_at[idx][:, None] + np.arange(len(f))
+        faces[frows.ravel()] = (f[None] + v_at[idx][:, None, None]).reshape(-1, 3)
+    return verts, faces.astype(np.int32).ravel()
 
 
 def inside_footprints(x: float, y: float, rects: np.ndarray, obstacles: Sequence[Obstacle]) -> bool:
@@ -225,63 +267,85 @@ def inside_footprints(x: float, y: float, rects: np.ndarray, obstacles: Sequence
     return False
 
 
+_NONE = 1 << 52  # "no solid cell" in the integer column distances
+
+
 @njit(cache=True)
-def _lower_envelope(f, n, out, v, z):
-    """out[q] = min over p of (q - p)^2 + f[p] (Felzenszwalb and Huttenlocher). `f` holds
-    exact integers (below 2^52, `_FAR` = none): each breakpoint is a ratio of integers
-    with a denominator below 2n, so its float comparisons with integers and other
-    breakpoints decide as exact arithmetic would, and `out` is exact."""
+def _lower_envelope(f, n, out, v, zn, zd):
+    """out[q] = min over p of (q - p)^2 + f[p] (Felzenszwalb and Huttenlocher), in
+    int64: `f` holds squared distances (`_NONE` = no solid cell). Each breakpoint
+    z = zn / zd is kept as a fraction (zd > 0; zd = 0 stands for -inf) and compared
+    by cross-multiplication, so every decision is exact."""
     k = -1
     for q in range(n):
-        if f[q] >= _FAR:
+        if f[q] >= _NONE:
             continue
-        fq = f[q] + float(q) * q
-        s = -np.inf  # where parabola q starts to lie below the envelope
+        fq = f[q] + q * q
         while k >= 0:
             p = v[k]
-            s = (fq - (f[p] + float(p) * p)) / (2.0 * (q - p))
-            if s > z[k]:
+            num = fq - (f[p] + p * p)
+            den = 2 * (q - p)
+            if zd[k] == 0 or num * zd[k] > zn[k] * den:  # breakpoint beyond z[k]
                 break
             k -= 1
-            s = -np.inf
-        k += 1
-        v[k] = q
-        z[k] = s
+        if k < 0:
+            k = 0
+            v[0] = q
+            zn[0] = 0
+            zd[0] = 0
+        else:
+            p = v[k]
+            k += 1
+            v[k] = q
+            zn[k] = fq - (f[p] + p * p)
+            zd[k] = 2 * (q - p)
     if k < 0:
         for q in range(n):
-            out[q] = _FAR
+            out[q] = _NONE
         return
     j = 0
     for q in range(n):
-        while j < k and z[j + 1] <= q:
+        while j < k and zn[j + 1] <= q * zd[j + 1]:
             j += 1
         p = v[j]
-        out[q] = (q - p) * float(q - p) + f[p]
+        out[q] = (q - p) * (q - p) + f[p]
 
 
 @njit(cache=True)
 def _squared_edt(solid):
     """(ny, nx) float64 squared distance, in cells, from each cell centre to the nearest
-    solid cell centre (integers, exactly those of scipy's distance_transform_edt)."""
+    solid cell centre (integers, exactly those of scipy's distance_transform_edt);
+    `_FAR` where the grid holds no solid cell.
+
+    Per column the nearest solid cell comes from one sweep down and one up, row by
+    row (contiguous in memory); the rows then take the lower envelope."""
     ny, nx = solid.shape
-    m = max(ny, nx)
-    f = np.empty(m)
-    col = np.empty(m)
-    v = np.empty(m, dtype=np.int64)
-    z = np.empty(m)
-    out = np.empty((ny, nx))
-    for x in range(nx):
-        for y in range(ny):
-            f[y] = 0.0 if solid[y, x] else _FAR
-        _lower_envelope(f, ny, col, v, z)
-        for y in range(ny):
-            out[y, x] = col[y]
+    col = np.empty((ny, nx), dtype=np.int64)
+    last = np.full(nx, -1, dtype=np.int64)  # row of the nearest solid cell so far
     for y in range(ny):
         for x in range(nx):
-            f[x] = out[y, x]
-        _lower_envelope(f, nx, col, v, z)
+            if solid[y, x]:
+                last[x] = y
+            d = y - last[x]
+            col[y, x] = _NONE if last[x] < 0 else d * d
+    last[:] = -1
+    for y in range(ny - 1, -1, -1):
         for x in range(nx):
-            out[y, x] = col[x]
+            if solid[y, x]:
+                last[x] = y
+            if last[x] >= 0:
+                d = last[x] - y
+                if d * d < col[y, x]:
+                    col[y, x] = d * d
+    out = np.empty((ny, nx))
+    row = np.empty(nx, dtype=np.int64)
+    v = np.empty(nx, dtype=np.int64)
+    zn = np.empty(nx, dtype=np.int64)
+    zd = np.empty(nx, dtype=np.int64)
+    for y in range(ny):
+        _lower_envelope(col[y], nx, row, v, zn, zd)
+        for x in range(nx):
+            out[y, x] = _FAR if row[x] >= _NONE else float(row[x])
     return out
 
 
@@ -305,6 +369,20 @@ def _mark_discs(solid, discs, x0, y0, res, inv):
                 dx = max(max(cx0 - cx, cx - (cx0 + res)), 0.0)
                 if dy * dy + dx * dx <= r2:
                     solid[j, i] = True
+
+
+@njit(cache=True)
+def _clearance_bound(sq, solid, res, slack):
+    """max(sqrt(sq) * res - slack, 0) per free cell, 0 on solid cells."""
+    ny, nx = sq.shape
+    out = np.empty((ny, nx))
+    for y in range(ny):
+        for x in range(nx):
+            v = 0.0
+            if not solid[y, x]:
+                v = math.sqrt(sq[y, x]) * res - slack
+            out[y, x] = v if v > 0.0 else 0.0
+    return out
 
 
 class ClearanceMap:
@@ -337,39 +415,44 @@ class ClearanceMap:
         self.resolution = res
         self._inv = 1.0 / res
 
-        def span(lo, hi, org, n):
-            a = max(int(math.floor((lo - org) * self._inv)), 0)
-            b = min(int(math.floor((hi - org) * self._inv)) + 1, n)
-            return a, b
-
-        pad = 1e-9  # a footprint edge exactly on a cell line touches both cells
-        for r in _as_rects(rects):
-            i0, i1 = span(r[0] - pad, r[2] + pad, x0, nx)
-            j0, j1 = span(r[1] - pad, r[3] + pad, y0, ny)
-            solid[j0:j1, i0:i1] = True
-        discs = []
+        boxes, discs = [], []
         for ob in obstacles:
             kind, g = obstacle_footprint(ob, tol)
             if kind == "rect":
-                i0, i1 = span(g[0] - pad, g[2] + pad, x0, nx)
-                j0, j1 = span(g[1] - pad, g[3] + pad, y0, ny)
-                solid[j0:j1, i0:i1] = True
+                boxes.append(g)
             else:
-                discs.append((g[0], g[1], g[2] + pad))
+                discs.append((g[0], g[1], g[2]))
+        pad = 1e-9  # a footprint edge exactly on a cell line touches both cells
+        r = np.vstack([_as_rects(rects), _as_rects(boxes)])
+        if len(r):
+            i0, i1 = self._spans(r[:, 0] - pad, r[:, 2] + pad, x0, nx)
+            j0, j1 = self._spans(r[:, 1] - pad, r[:, 3] + pad, y0, ny)
+            paint_rects(solid, j0, j1, i0, i1)
         if discs:
-            _mark_discs(solid, np.array(discs, dtype=float), x0, y0, res, self._inv)
+            d = np.array(discs, dtype=float)
+            d[:, 2] += pad
+            _mark_discs(solid, d, x0, y0, res, self._inv)
         if solid.any():
-            edt = np.sqrt(_squared_edt(solid)) * res
-            bound = np.where(solid, 0.0, edt - math.sqrt(2.0) * res)
+            bound = _clearance_bound(_squared_edt(solid), solid, res, math.sqrt(2.0) * res)
         else:
             bound = np.full(solid.shape, np.inf)
-        self.bound = np.maximum(bound, 0.0)
+        self.bound = bound
         self.solid = solid
         self._nx, self._ny = nx, ny
         # Plain nested lists: a lookup plus compare costs ~30 ns against ~170 ns
         # for a numpy scalar (python -m timeit, 440 x 440 grid). Rows are converted
         # on first use: the lookups follow the robot, so most rows are never read.
         self._rows: list = [None] * ny
+
+    def _spans(self, lo, hi, org: float, n: int):
+        """Cell index ranges [a, b) of the intervals [lo, hi]: a = first cell (at
+        least 0), b = one past the last (at most n) and, as in a Python slice, a stop
+        below 0 counts from the end (only a footprint wholly below or left of the map
+        has one)."""
+        a = np.maximum(np.floor((lo - org) * self._inv).astype(np.int64), 0)
+        b = np.minimum(np.floor((hi - org) * self._inv).astype(np.int64) + 1, n)
+        b = np.where(b < 0, np.maximum(b + n, 0), b)
+        return a, b
 
     def at(self, x: float, y: float) -> float:
         """Lower bound of the distance from (x, y) to the mesh footprints [m]."""

@@ -80,8 +80,20 @@ def _validate_world(world: WorldSpec, seed: int, robot_radius: float) -> None:
         raise NavTunerError(f"robot radius must be positive, got {robot_radius}")
 
 
+@lru_cache(maxsize=8)
+def _maze_layout(size: float, block: float, cells: int, layout: int):
+    """(blocks, merged wall rectangles, wall block centres) of a layout, read-only:
+    they depend on the layout alone, so a process computes them once per layout."""
+    blocks = maze_blocks(size, block, cells, layout)
+    walls = merge_blocks(blocks.wall, blocks.origin, blocks.block)
+    centres = blocks.centres(blocks.wall)
+    for a in (blocks.wall, blocks.removable, walls, centres):
+        a.setflags(write=False)
+    return blocks, walls, centres
+
+
 def _maze_scene(world: WorldSpec, obstacles: ObstacleSpec, requested: int, rho_regions, rng):
-    blocks = maze_blocks(
+    blocks, walls, centres = _maze_layout(
         float(world.size), float(world.block), int(world.maze_cells), int(world.layout)
     )
     half = 0.5 * float(world.size)
@@ -106,12 +118,12 @@ def _maze_scene(world: WorldSpec, obstacles: ObstacleSpec, requested: int, rho_r
     hy, hx = np.nonzero(hole_mask)
     return _Scene(
         bounds=(-half, -half, half, half),
-        walls=merge_blocks(blocks.wall, blocks.origin, blocks.block),
+        walls=walls.copy(),
         true_walls=merge_blocks(blocks.wall & ~hole_mask, blocks.origin, blocks.block),
         holes=blocks.rect(hy, hx),
         zones=np.array([area]),
         area=area,
-        wall_centres=blocks.centres(blocks.wall),
+        wall_centres=centres,
     )
 
 

@@ -17,6 +17,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from navtuner_cli.errors import NavTunerError
 
@@ -137,25 +138,9 @@ def maze_blocks(size: float, block: float, cells: int, layout: int) -> MazeBlock
 
 def merge_blocks(mask: np.ndarray, origin, block: float) -> np.ndarray:
     """Cover a block mask with few axis-aligned rectangles: horizontal runs per
-    row, then identical runs of consecutive rows stacked into one rectangle."""
-    n_rows = mask.shape[0]
-    padded = np.pad(mask.astype(np.int8), ((0, 0), (1, 1)))
-    d = np.diff(padded, axis=1)
-    open_runs: dict[tuple[int, int], int] = {}  # (x0, x1) -> first row
-    rects: list[tuple[int, int, int, int]] = []
-    for iy in range(n_rows + 1):
-        runs = set()
-        if iy < n_rows:
-            s = np.flatnonzero(d[iy] == 1)
-            e = np.flatnonzero(d[iy] == -1)
-            runs = set(zip(s.tolist(), e.tolist(), strict=True))
-        for run in list(open_runs):
-            if run not in runs:
-                rects.append((run[0], open_runs.pop(run), run[1], iy))
-        for run in runs:
-            open_runs.setdefault(run, iy)
-    rects.sort(key=lambda r: (r[1], r[0]))
-    a = np.asarray(rects, dtype=float).reshape(-1, 4)
+    row, then identical runs of consecutive rows stacked into one rectangle,
+    ordered by (first row, first column)."""
+    a = _stacked_runs(np.ascontiguousarray(mask, dtype=np.bool_)).astype(float)
     return np.column_stack(
         [
             origin[0] + a[:, 0] * block,
@@ -164,6 +149,44 @@ def merge_blocks(mask: np.ndarray, origin, block: float) -> np.ndarray:
             origin[1] + a[:, 3] * block,
         ]
     )
+
+
+@njit(cache=True)
+def _is_run(mask, iy, x0, x1):
+    """Whether columns [x0, x1) of row iy are a maximal run of True."""
+    nx = mask.shape[1]
+    if (x0 > 0 and mask[iy, x0 - 1]) or (x1 < nx and mask[iy, x1]):
+        return False
+    for x in range(x0, x1):
+        if not mask[iy, x]:
+            return False
+    return True
+
+
+@njit(cache=True)
+def _stacked_runs(mask):
+    """(K, 4) int64 x0, y0, x1, y1 in blocks: each maximal row run, stacked over the
+    following rows that hold the identical run; row-major order of the first row."""
+    ny, nx = mask.shape
+    out = np.empty((ny * nx, 4), dtype=np.int64)
+    k = 0
+    for iy in range(ny):
+        x = 0
+        while x < nx:
+            if not mask[iy, x]:
+                x += 1
+                continue
+            x1 = x
+            while x1 < nx and mask[iy, x1]:
+                x1 += 1
+            if iy == 0 or not _is_run(mask, iy - 1, x, x1):  # else the run above continues
+                y1 = iy + 1
+                while y1 < ny and _is_run(mask, y1, x, x1):
+                    y1 += 1
+                out[k, 0], out[k, 1], out[k, 2], out[k, 3] = x, iy, x1, y1
+                k += 1
+            x = x1
+    return out[:k]
 
 
 def choose_holes(

@@ -28,6 +28,7 @@ from navtuner_cli.errors import NavTunerError
 from navtuner_cli.spec import ObstacleSpec
 from navtuner_cli.worlds import raster
 from navtuner_cli.worlds.base import OBSTACLE_TYPES, RHO_VALUES, Obstacle
+from navtuner_cli.worlds.grid import Grid
 
 PLACEMENTS = ("uniform", "nonuniform")
 SAMPLING_RESOLUTION = 0.05  # [m] grid of candidate centres
@@ -194,6 +195,77 @@ def _accept_batch(cell, off, t, geo, dims, flat_rho, keep_out, keep_room,
     return count
 
 
+@dataclass(frozen=True)
+class _Candidates:
+    """Where each obstacle type may be drawn; read-only, shared by equal scenes."""
+
+    grid: Grid  # sampling grid (its data only gives the shape)
+    zone_cells: np.ndarray  # (ny, nx) bool: cell inside an obstacle zone
+    cells: list  # per type: flat indices of allowed cells
+    cell_region: list  # per type: region of each allowed cell centre
+    region_of_cell: np.ndarray  # (ny * nx,) region of every cell centre, -1 outside
+    weights: np.ndarray  # zone cells per region, shaped as the regions
+
+
+_CANDIDATE_CACHE: dict = {}
+_CANDIDATE_CACHE_SIZE = 8
+
+
+def _candidates(types, bounds, walls, zones, area, region_shape) -> _Candidates:
+    """The candidate cells of a scene, computed once per distinct scene: they depend
+    on the obstacle types, bounds, known walls, zones and density regions only, which
+    every episode of a maze layout (or of a fixed world) shares."""
+    walls = np.asarray(walls, dtype=float).reshape(-1, 4)
+    zones = np.asarray(zones, dtype=float)
+    key = (
+        tuple(types),
+        np.asarray(bounds, dtype=float).tobytes(),
+        walls.tobytes(),
+        zones.shape,
+        zones.tobytes(),
+        np.asarray(area, dtype=float).tobytes(),
+        tuple(region_shape),
+    )
+    hit = _CANDIDATE_CACHE.get(key)
+    if hit is None:
+        hit = _find_candidates(types, bounds, walls, zones, area, region_shape)
+        if len(_CANDIDATE_CACHE) >= _CANDIDATE_CACHE_SIZE:
+            _CANDIDATE_CACHE.pop(next(iter(_CANDIDATE_CACHE)))
+        _CANDIDATE_CACHE[key] = hit
+    return hit
+
+
+def _find_candidates(types, bounds, walls, zones, area, region_shape) -> _Candidates:
+    grid = raster.empty_grid(bounds, SAMPLING_RESOLUTION)
+    zone_cells = raster.rects_mask(zones, grid, rule="inside")
+    ny, nx = grid.data.shape
+    # Regions are axis-aligned: index columns and rows separately.
+    cx, _ = grid.cell_to_world(0, np.arange(nx))
+    _, cy = grid.cell_to_world(np.arange(ny), 0)
+    rx = region_index(cx, np.full(nx, area[1]), area, (1, region_shape[1]))
+    ry = region_index(np.full(ny, area[0]), cy, area, (region_shape[0], 1))
+    region_of_cell = np.where(
+        (ry[:, None] >= 0) & (rx[None, :] >= 0),
+        ry[:, None] * region_shape[1] + rx[None, :],
+        -1,
+    ).ravel()
+    cells, cell_region = [], []
+    for t in types:
+        half = 0.5 * OBSTACLE_TYPES[t][1]
+        grown = walls + np.array([-half, -half, half, half])
+        blocked = raster.rects_mask(grown, grid, rule="overlap")
+        allowed = np.flatnonzero((zone_cells & ~blocked).ravel())
+        cells.append(allowed)
+        cell_region.append(region_of_cell[allowed])
+    counts = np.bincount(
+        region_of_cell[zone_cells.ravel() & (region_of_cell >= 0)],
+        minlength=int(np.prod(region_shape)),
+    ).reshape(region_shape)
+    for a in (grid.data, zone_cells, region_of_cell, counts, *cells, *cell_region):
+        a.setflags(write=False)
+    return _Candidates(grid, zone_cells, cells, cell_region, region_of_cell, counts)
+
+
 class _Sampler:
     """Allowed candidate cells per obstacle type, and the spacing bookkeeping."""
 
@@ -203,30 +275,13 @@ class _Sampler:
         self.area = area
         self.rho_regions = rho_regions
         self.keep_out = np.asarray(keep_out, dtype=float).reshape(-1, 2)
-        self.grid = raster.empty_grid(bounds, SAMPLING_RESOLUTION)
-        zone_cells = raster.rects_mask(zones, self.grid, rule="inside")
-        self.zone_cells = zone_cells
-        self.cells = []  # per type: flat indices of allowed cells
-        self.cell_region = []  # per type: region of each allowed cell centre
-        ny, nx = self.grid.data.shape
-        # Regions are axis-aligned: index columns and rows separately.
-        cx, _ = self.grid.cell_to_world(0, np.arange(nx))
-        _, cy = self.grid.cell_to_world(np.arange(ny), 0)
-        rx = region_index(cx, np.full(nx, area[1]), area, (1, rho_regions.shape[1]))
-        ry = region_index(np.full(ny, area[0]), cy, area, (rho_regions.shape[0], 1))
-        self.region_of_cell = np.where(
-            (ry[:, None] >= 0) & (rx[None, :] >= 0),
-            ry[:, None] * rho_regions.shape[1] + rx[None, :],
-            -1,
-        ).ravel()
-        walls = np.asarray(walls, dtype=float).reshape(-1, 4)
-        for t in self.types:
-            half = 0.5 * OBSTACLE_TYPES[t][1]
-            grown = walls + np.array([-half, -half, half, half])
-            blocked = raster.rects_mask(grown, self.grid, rule="overlap")
-            allowed = np.flatnonzero((zone_cells & ~blocked).ravel())
-            self.cells.append(allowed)
-            self.cell_region.append(self.region_of_cell[allowed])
+        found = _candidates(self.types, bounds, walls, zones, area, rho_regions.shape)
+        self.grid = found.grid
+        self.zone_cells = found.zone_cells
+        self.cells = list(found.cells)  # per type: flat indices of allowed cells
+        self.cell_region = list(found.cell_region)  # per type: region of each allowed cell
+        self.region_of_cell = found.region_of_cell
+        self._weights = found.weights
         cap = 64
         self.px = np.empty(cap)
         self.py = np.empty(cap)
@@ -235,11 +290,8 @@ class _Sampler:
         self.n = 0
 
     def region_weights(self) -> np.ndarray:
-        counts = np.bincount(
-            self.region_of_cell[self.zone_cells.ravel() & (self.region_of_cell >= 0)],
-            minlength=self.rho_regions.size,
-        )
-        return counts.reshape(self.rho_regions.shape)
+        """Zone cells per density region (the regions' share of the placements)."""
+        return self._weights.copy()
 
     def _extend(self, x, y, rho, t) -> None:
         k = len(x)

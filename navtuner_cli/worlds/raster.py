@@ -2,8 +2,8 @@
 
 A cell belongs to a rectangle when its centre lies inside it (half-open), with
 at least one cell per axis so thin walls never vanish at coarse resolutions.
-Rectangles are painted with a 2-D difference array (one `np.add.at` and two
-cumulative sums), obstacles by testing the cell centres of a small window
+Rectangle spans are computed vectorised and painted by a compiled loop (cost:
+the covered area), obstacles by testing the cell centres of a small window
 around every obstacle at once: no Python loop runs per cell, rectangle or
 obstacle.
 """
@@ -11,7 +11,7 @@ obstacle.
 from __future__ import annotations
 
 import numpy as np
-from scipy import ndimage
+from numba import njit
 
 from navtuner_cli.worlds.grid import Grid
 
@@ -58,16 +58,18 @@ def rects_mask(rects, grid: Grid, rule: str = "centre") -> np.ndarray:
     x0, y0 = grid.origin
     ix0, ix1 = _spans(rects[:, 0], rects[:, 2], x0, grid.resolution, nx, rule)
     iy0, iy1 = _spans(rects[:, 1], rects[:, 3], y0, grid.resolution, ny, rule)
-    keep = (ix1 > ix0) & (iy1 > iy0)
-    ix0, ix1, iy0, iy1 = ix0[keep], ix1[keep], iy0[keep], iy1[keep]
-    # int16 halves the memory traffic of the sums; overlap counts stay far below 2**15.
-    diff = np.zeros((ny + 1, nx + 1), dtype=np.int16)
-    np.add.at(diff, (iy0, ix0), 1)
-    np.add.at(diff, (iy0, ix1), -1)
-    np.add.at(diff, (iy1, ix0), -1)
-    np.add.at(diff, (iy1, ix1), 1)
-    cover = np.cumsum(np.cumsum(diff, axis=0, dtype=np.int16), axis=1, dtype=np.int16)
-    return cover[:ny, :nx] > 0
+    mask = np.zeros((ny, nx), dtype=bool)
+    paint_rects(mask, iy0, iy1, ix0, ix1)
+    return mask
+
+
+@njit(cache=True)
+def paint_rects(mask, iy0, iy1, ix0, ix1):
+    """mask[iy0[k]:iy1[k], ix0[k]:ix1[k]] = True for every k (empty spans paint nothing)."""
+    for k in range(iy0.shape[0]):
+        for y in range(iy0[k], iy1[k]):
+            for x in range(ix0[k], ix1[k]):
+                mask[y, x] = True
 
 
 def shapes_mask(
@@ -120,12 +122,144 @@ def obstacles_mask(obstacles, grid: Grid) -> np.ndarray:
 def free_components(occupied: np.ndarray, resolution: float, radius: float) -> np.ndarray:
     """Connected-component labels (4-connected) of the cells where a disc of
     `radius` [m] fits; 0 = no room. Outside the grid counts as occupied."""
-    padded = np.pad(~occupied, 1, constant_values=False)
-    clearance = ndimage.distance_transform_edt(padded)[1:-1, 1:-1] * resolution
-    # Distances are between cell centres; the margin keeps an exact tie (a disc
-    # touching an occupied centre) blocked despite rounding.
-    labels, _ = ndimage.label(clearance > radius + 1e-9)
-    return labels
+    return label4(~inflate(occupied, resolution, radius))
+
+
+def inflate(occupied: np.ndarray, resolution: float, radius: float) -> np.ndarray:
+    """(ny, nx) bool: cells where a disc of `radius` [m] at the centre does not fit.
+
+    A cell is blocked when the Euclidean distance from its centre to the nearest
+    occupied cell centre (outside the grid counts as occupied), sqrt(dy^2 + dx^2)
+    * resolution, is not above radius + 1e-9. The margin keeps an exact tie (a
+    disc touching an occupied centre) blocked despite rounding. The test is made
+    per cell offset with the very floats a distance transform would give (its
+    distance is sqrt of the integer dy^2 + dx^2, then times the resolution; both
+    steps are monotonic), and a dilation by that set of offsets (`dilate`)
+    replaces the full transform.
+    """
+    occupied = np.asarray(occupied, dtype=bool)
+    ny, nx = occupied.shape
+    thr = radius + 1e-9
+    # Rows and columns beyond max(ny, nx) + 1 never matter: the border is nearer.
+    n = max(ny, nx) + 1
+    if thr / resolution < n:
+        n = max(0, min(n, int(thr / resolution) + 2))
+    d = np.arange(n + 1, dtype=np.int64)
+    d2 = (d[:, None] * d[:, None] + d[None, :] * d[None, :]).astype(np.float64)
+    padded = np.pad(occupied, 1, constant_values=True)
+    return dilate(padded, row_reach(~(np.sqrt(d2) * resolution > thr)))[1:-1, 1:-1]
+
+
+def row_reach(within: np.ndarray) -> np.ndarray:
+    """(m + 1,) int64 largest |dx| with within[|dy|, |dx|] per |dy|, -1 where none.
+
+    `within` (m + 1, k + 1) marks the cell offsets of a dilation; it must be a
+    down-set in |dx| (True up to some |dx|, then False), as any disc is."""
+    within = np.asarray(within, dtype=bool)
+    k = within.shape[1] - 1
+    last = k - np.argmax(within[:, ::-1], axis=1)
+    return np.where(within.any(axis=1), last, -1).astype(np.int64)
+
+
+@njit(cache=True)
+def dilate(occ, reach):
+    """(ny, nx) bool: out[y, x] = any occ[y + dy, x + dx] over the grid with
+    |dy| < len(reach) and |dx| <= reach[|dy|] (see `row_reach`).
+
+    Per row, the distance to the nearest occupied cell in that row, then for each
+    cell a look at that distance in the 2m + 1 rows within reach: exact, for a
+    cost of (2m + 1) passes over the grid instead of one per offset."""
+    ny, nx = occ.shape
+    far = np.int64(1) << 40  # "no occupied cell in the row"; above any reach
+    h = np.empty((ny, nx), dtype=np.int64)
+    for y in range(ny):
+        last = -far
+        for x in range(nx):
+            if occ[y, x]:
+                last = x
+            h[y, x] = x - last
+        last = 2 * far
+        for x in range(nx - 1, -1, -1):
+            if occ[y, x]:
+                last = x
+            if last - x < h[y, x]:
+                h[y, x] = last - x
+    out = np.zeros((ny, nx), dtype=np.bool_)
+    m = reach.shape[0] - 1
+    while m >= 0 and reach[m] < 0:
+        m -= 1
+    for y in range(ny):
+        for dy in range(-m, m + 1):
+            yy = y + dy
+            if yy < 0 or yy >= ny:
+                continue
+            r = reach[abs(dy)]
+            if r < 0:
+                continue
+            for x in range(nx):
+                if h[yy, x] <= r:
+                    out[y, x] = True
+    return out
+
+
+@njit(cache=True)
+def _root(parent, a):
+    while parent[a] != a:
+        parent[a] = parent[parent[a]]
+        a = parent[a]
+    return a
+
+
+@njit(cache=True)
+def label4(free):
+    """(ny, nx) int32 labels 1, 2, ... of the 4-connected components of `free`, 0
+    elsewhere, numbered in raster order of each component's first cell (those of
+    scipy.ndimage.label with its default structure).
+
+    One raster pass with union-find on provisional labels (a new one where neither
+    the cell above nor the one to the left is free; the smaller root wins), then a
+    relabelling: a component's root is its first cell's label, so numbering roots
+    in increasing order numbers components in raster order."""
+    ny, nx = free.shape
+    lab = np.zeros((ny, nx), dtype=np.int32)
+    parent = np.empty(ny * nx // 2 + 2, dtype=np.int32)
+    n = 0
+    for y in range(ny):
+        for x in range(nx):
+            if not free[y, x]:
+                continue
+            up = lab[y - 1, x] if y > 0 else 0
+            left = lab[y, x - 1] if x > 0 else 0
+            if up == 0 and left == 0:
+                n += 1
+                parent[n] = n
+                lab[y, x] = n
+            elif up == 0:
+                lab[y, x] = left
+            elif left == 0 or left == up:
+                lab[y, x] = up
+            else:
+                a = _root(parent, up)
+                b = _root(parent, left)
+                if a < b:
+                    parent[b] = a
+                elif b < a:
+                    parent[a] = b
+                lab[y, x] = min(a, b)
+    final = np.zeros(n + 1, dtype=np.int32)
+    m = 0
+    for i in range(1, n + 1):
+        r = _root(parent, i)
+        if r == i:
+            m += 1
+            final[i] = m
+        else:
+            final[i] = final[r]  # r < i: numbered already
+    for y in range(ny):
+        for x in range(nx):
+            if lab[y, x]:
+                lab[y, x] = final[lab[y, x]]
+    return lab
 
 
 def connected(labels: np.ndarray, grid: Grid, a, b) -> bool:

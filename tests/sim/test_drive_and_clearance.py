@@ -54,6 +54,17 @@ def test_squared_edt_equals_scipy_on_random_grids():
     assert n == 30
 
 
+def test_squared_edt_equals_scipy_on_many_small_grids():
+    # Small grids with few solid cells: many ties between parabola breakpoints.
+    rng = np.random.default_rng(7)
+    for _ in range(600):
+        shape = tuple(int(v) for v in rng.integers(1, 24, size=2))
+        solid = rng.random(shape) < rng.choice([0.02, 0.05, 0.1, 0.3])
+        if not solid.any():
+            solid[rng.integers(shape[0]), rng.integers(shape[1])] = True
+        np.testing.assert_array_equal(_squared_edt(solid), _scipy_squared(solid))
+
+
 def test_squared_edt_all_free_and_all_solid():
     assert np.all(_squared_edt(np.zeros((7, 9), dtype=bool)) >= _FAR)
     np.testing.assert_array_equal(_squared_edt(np.ones((7, 9), dtype=bool)), np.zeros((7, 9)))
@@ -117,8 +128,9 @@ def _obstacles(rng, n_cyl, n_box, lo=-4.0, hi=4.0):
 
 @pytest.mark.parametrize(
     "case",
-    ["walls_and_obstacles", "cylinders_only", "off_map_cylinders", "walls_only", "empty"],
-)
+    ["walls_and_obstacles", "cylinders_only", "off_map_cylinders", "off_map_boxes", "walls_only",
+     "empty"],
+)  # fmt: skip
 def test_clearance_map_equals_scipy_construction(case):
     rng = np.random.default_rng(sum(map(ord, case)))  # fixed per case
     bounds = (-5.0, -5.0, 5.0, 4.3)
@@ -129,6 +141,12 @@ def test_clearance_map_equals_scipy_construction(case):
         "off_map_cylinders": [
             Obstacle("cylinder_r015", 30.0, 0.0, 0.3),
             Obstacle("cylinder_r015", 0.0, -6.1, 0.3),
+        ],  # fmt: skip
+        "off_map_boxes": [
+            Obstacle("box_030", 0.0, -6.4, 0.3),
+            Obstacle("box_015", -6.3, 1.0, 0.15),
+            Obstacle("box_030", 30.0, 0.0, 0.3),
+            *_obstacles(rng, 0, 8, -6.5, 6.5),
         ],  # fmt: skip
         "walls_only": [],
         "empty": [],

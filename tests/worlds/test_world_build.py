@@ -4,15 +4,18 @@ import json
 
 import numpy as np
 import pytest
+from scipy import ndimage
 from scipy.spatial import cKDTree
 
 from navtuner_cli.config import load_spec
 from navtuner_cli.errors import NavTunerError
 from navtuner_cli.spec import ObstacleSpec, WorldSpec
 from navtuner_cli.worlds import raster
+from navtuner_cli.worlds.base import OBSTACLE_TYPES
 from navtuner_cli.worlds.build import build_world, world_from_spec
 from navtuner_cli.worlds.fixed import goal_choices, load_world_data
-from navtuner_cli.worlds.maze import maze_blocks
+from navtuner_cli.worlds.maze import maze_blocks, merge_blocks
+from navtuner_cli.worlds.obstacles import _Sampler, region_index
 
 
 def _json(w):
@@ -198,3 +201,162 @@ def test_unknown_world_and_missing_data_are_user_errors():
         build_world(WorldSpec(name="moon"), ObstacleSpec(), seed=0)
     with pytest.raises(NavTunerError, match="not found"):
         build_world(WorldSpec(name="campus", data="nowhere.yaml"), ObstacleSpec(), seed=0)
+
+
+# Compiled rasterisation against the plain algorithms it replaced, compared exactly:
+# rectangle painting, free components (distance transform and labelling), the
+# maze's block merging and the cached obstacle candidate cells.
+
+# ------------------------------------------------------------------ references
+
+
+def _rects_mask_reference(rects, grid, rule):
+    """A 2-D difference array: +1/-1 at the span corners, two cumulative sums."""
+    ny, nx = grid.data.shape
+    rects = np.asarray(rects, dtype=float).reshape(-1, 4)
+    if len(rects) == 0:
+        return np.zeros((ny, nx), dtype=bool)
+    x0, y0 = grid.origin
+    ix0, ix1 = raster._spans(rects[:, 0], rects[:, 2], x0, grid.resolution, nx, rule)
+    iy0, iy1 = raster._spans(rects[:, 1], rects[:, 3], y0, grid.resolution, ny, rule)
+    keep = (ix1 > ix0) & (iy1 > iy0)
+    ix0, ix1, iy0, iy1 = ix0[keep], ix1[keep], iy0[keep], iy1[keep]
+    diff = np.zeros((ny + 1, nx + 1), dtype=np.int64)
+    np.add.at(diff, (iy0, ix0), 1)
+    np.add.at(diff, (iy0, ix1), -1)
+    np.add.at(diff, (iy1, ix0), -1)
+    np.add.at(diff, (iy1, ix1), 1)
+    return np.cumsum(np.cumsum(diff, axis=0), axis=1)[:ny, :nx] > 0
+
+
+def _free_components_reference(occupied, resolution, radius):
+    """scipy's distance transform of the padded grid, thresholded, then scipy's labels."""
+    padded = np.pad(~occupied, 1, constant_values=False)
+    clearance = ndimage.distance_transform_edt(padded)[1:-1, 1:-1] * resolution
+    labels, _ = ndimage.label(clearance > radius + 1e-9)
+    return labels
+
+
+def _merge_blocks_reference(mask, origin, block):
+    """Row runs kept open while the next row holds the identical run."""
+    n_rows = mask.shape[0]
+    d = np.diff(np.pad(mask.astype(np.int8), ((0, 0), (1, 1))), axis=1)
+    open_runs, rects = {}, []
+    for iy in range(n_rows + 1):
+        runs = set()
+        if iy < n_rows:
+            runs = set(zip(np.flatnonzero(d[iy] == 1).tolist(),
+                           np.flatnonzero(d[iy] == -1).tolist(), strict=True))  # fmt: skip
+        for run in list(open_runs):
+            if run not in runs:
+                rects.append((run[0], open_runs.pop(run), run[1], iy))
+        for run in runs:
+            open_runs.setdefault(run, iy)
+    rects.sort(key=lambda r: (r[1], r[0]))
+    a = np.asarray(rects, dtype=float).reshape(-1, 4)
+    return np.column_stack([origin[0] + a[:, 0] * block, origin[1] + a[:, 1] * block,
+                            origin[0] + a[:, 2] * block, origin[1] + a[:, 3] * block])  # fmt: skip
+
+
+# ------------------------------------------------------------------ rectangles
+
+
+@pytest.mark.parametrize("rule", ["centre", "overlap", "inside"])
+def test_rects_mask_equals_difference_array(rule):
+    rng = np.random.default_rng(sum(map(ord, rule)))
+    for _ in range(150):
+        grid = raster.empty_grid((-3.0, -2.0, 4.0, 5.0), float(rng.choice([0.05, 0.1, 0.3])))
+        rects = rng.uniform(-4.0, 6.0, size=(int(rng.integers(0, 30)), 4))
+        rects[:, 2:] = rects[:, :2] + rng.uniform(-0.5, 3.0, size=(len(rects), 2))
+        got = raster.rects_mask(rects, grid, rule)
+        assert got.dtype == bool and got.shape == grid.data.shape
+        np.testing.assert_array_equal(got, _rects_mask_reference(rects, grid, rule))
+
+
+# ------------------------------------------------------------------ free components
+
+
+def test_free_components_equal_scipy_transform_and_labels():
+    rng = np.random.default_rng(5)
+    n = 0
+    for shape in [(1, 1), (1, 7), (9, 1), (5, 6), (40, 33), (90, 120)]:
+        for density in (0.0, 0.001, 0.01, 0.05, 0.3, 0.9):
+            occ = rng.random(shape) < density
+            for res in (0.05, 0.1, 0.037, 1.0):
+                # Ties: radii on exact cell distances, and just off them.
+                for r in (-0.3, 0.0, 0.05, 0.1, 0.15, 0.177, 0.3, 0.45, 2.0, 100.0,
+                          np.sqrt(5.0) * res, np.nextafter(2 * res, 0.0)):  # fmt: skip
+                    got = raster.free_components(occ, res, r)
+                    want = _free_components_reference(occ, res, r)
+                    assert got.dtype == want.dtype
+                    np.testing.assert_array_equal(got, want, err_msg=f"{shape} {density} {res} {r}")
+                    n += 1
+    assert n == 6 * 6 * 4 * 12
+
+
+def test_free_components_on_maze_worlds():
+    for seed in range(3):
+        w = build_world(WorldSpec(), ObstacleSpec(fraction=1.0, rho=1.0), seed=seed)
+        for obstacles in (False, True):
+            occ = w.occupancy(0.05, obstacles=obstacles).data
+            np.testing.assert_array_equal(
+                raster.free_components(occ, 0.05, 0.177),
+                _free_components_reference(occ, 0.05, 0.177),
+            )
+
+
+def test_label4_equals_scipy_label():
+    rng = np.random.default_rng(9)
+    for _ in range(300):
+        shape = tuple(int(v) for v in rng.integers(1, 80, size=2))
+        free = rng.random(shape) < rng.choice([0.3, 0.5, 0.6, 0.8, 0.95, 1.0])
+        got = raster.label4(free)
+        assert got.dtype == np.int32
+        np.testing.assert_array_equal(got, ndimage.label(free)[0])
+
+
+# ------------------------------------------------------------------ maze blocks
+
+
+def test_merge_blocks_equals_open_run_sweep():
+    rng = np.random.default_rng(3)
+    masks = [maze_blocks(20.0, 0.5, 7, k).wall for k in range(4)]
+    masks += [m & (rng.random(m.shape) < 0.9) for m in masks]
+    for shape in [(1, 1), (1, 5), (5, 1), (3, 3), (10, 12), (40, 40), (80, 37)]:
+        for density in (0.0, 0.1, 0.5, 0.8, 0.97, 1.0):
+            m = rng.random(shape) < density
+            masks += [m, np.repeat(m[::3], 3, axis=0)[: shape[0]]]  # stacked identical runs
+    for m in masks:
+        got = merge_blocks(m, (-10.0, -10.0), 0.5)
+        want = _merge_blocks_reference(m, (-10.0, -10.0), 0.5)
+        assert got.shape == want.shape
+        np.testing.assert_array_equal(got, want)
+
+
+# ------------------------------------------------------------------ obstacle candidates
+
+
+def test_sampler_candidates_equal_direct_construction():
+    bounds, area = (-4.0, -4.0, 4.0, 4.0), (-3.5, -3.5, 3.5, 3.5)
+    one = np.array([[-4.0, -4.0, 4.0, -3.6], [-1.0, -0.2, 2.0, 0.2]])
+    other = np.array([[-4.0, -4.0, 4.0, -3.6], [-1.0, -0.2, 2.0, 0.25]])
+    zones = np.array([[-3.6, -3.6, 3.6, 3.6]])
+    rho = np.full((3, 3), 1.0)
+    spec = ObstacleSpec(types=["box_030", "cylinder_d010"])
+    for walls in (one, other, one, other):  # the last two read the cache
+        s = _Sampler(spec, bounds, walls, zones, area, rho, [(0.0, 0.0)])
+        grid = raster.empty_grid(bounds, s.grid.resolution)
+        zone_cells = raster.rects_mask(zones, grid, rule="inside")
+        np.testing.assert_array_equal(s.zone_cells, zone_cells)
+        ny, nx = grid.data.shape
+        cx, cy = grid.cell_to_world(*np.mgrid[0:ny, 0:nx])
+        region = region_index(cx, cy, area, rho.shape).ravel()
+        np.testing.assert_array_equal(s.region_of_cell, region)
+        for k, t in enumerate(spec.types):
+            half = 0.5 * OBSTACLE_TYPES[t][1]
+            blocked = raster.rects_mask(walls + [-half, -half, half, half], grid, rule="overlap")
+            allowed = np.flatnonzero((zone_cells & ~blocked).ravel())
+            np.testing.assert_array_equal(s.cells[k], allowed)
+            np.testing.assert_array_equal(s.cell_region[k], region[allowed])
+        weights = np.bincount(region[zone_cells.ravel() & (region >= 0)], minlength=rho.size)
+        np.testing.assert_array_equal(s.region_weights(), weights.reshape(rho.shape))
