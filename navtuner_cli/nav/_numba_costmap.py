@@ -33,6 +33,10 @@ def scan_changes(
     range_max,
     clear_margin,
     clear_tol,
+    hits,
+    cleared,
+    ray_cos,
+    ray_sin,
 ):
     """Cells a depth scan clears and marks (flat indices), without applying them.
 
@@ -42,19 +46,24 @@ def scan_changes(
     by this scan are never cleared by it. Grazing rays pass through cell corners
     only, so the centre tolerance stops them from wiping obstacle cells marked by
     a neighbouring ray. `stamp` is a per-cell scratch array: 2*scan_id = hit in this
-    scan, 2*scan_id + 1 = already listed."""
+    scan, 2*scan_id + 1 = already listed. `hits` (n_rays), `cleared` (at least
+    `clear_capacity`), `ray_cos` and `ray_sin` (n_rays) are scratch buffers; returns
+    the numbers of cleared and marked cells, listed at the start of `cleared` and
+    of `hits`."""
     nr = ranges.shape[0]
     hit_mark = 2 * scan_id
     listed = hit_mark + 1
-    hits = np.empty(nr, dtype=np.int64)
+    for i in range(nr):
+        th = yaw + angles[i]
+        ray_cos[i] = math.cos(th)
+        ray_sin[i] = math.sin(th)
     nh = 0
     for i in range(nr):
         r = ranges[i]
         if not (r >= range_min and r <= range_max):
             continue
-        th = yaw + angles[i]
-        ix = int(math.floor((px + r * math.cos(th) - x0) / res))
-        iy = int(math.floor((py + r * math.sin(th) - y0) / res))
+        ix = int(math.floor((px + r * ray_cos[i] - x0) / res))
+        iy = int(math.floor((py + r * ray_sin[i] - y0) / res))
         if ix < 0 or ix >= nx or iy < 0 or iy >= ny:
             continue
         u = iy * nx + ix
@@ -64,8 +73,6 @@ def scan_changes(
     gx = (px - x0) / res
     gy = (py - y0) / res
     tol = clear_tol / res
-    # A ray visits at most 2 cells per cell length travelled (+ its first cell).
-    cleared = np.empty(nr * (2 * int(range_max / res) + 4), dtype=np.int64)
     nc = 0
     for i in range(nr):
         r = ranges[i]
@@ -77,9 +84,8 @@ def scan_changes(
             length = range_max / res
         if length <= 0.0:
             continue
-        th = yaw + angles[i]
-        dx = math.cos(th)
-        dy = math.sin(th)
+        dx = ray_cos[i]
+        dy = ray_sin[i]
         ix = int(math.floor(gx))
         iy = int(math.floor(gy))
         if dx > 0.0:
@@ -127,15 +133,20 @@ def scan_changes(
                 t = tmy
                 tmy += tdy
                 iy += sy
-    marked = np.empty(nh, dtype=np.int64)
     nm = 0
     for i in range(nh):
         u = hits[i]
         if stamp[u] == hit_mark and not lethal[u]:
-            marked[nm] = u
+            hits[nm] = u
             nm += 1
         stamp[u] = listed
-    return cleared[:nc].copy(), marked[:nm].copy()
+    return nc, nm
+
+
+def clear_capacity(n_rays, range_max, res):
+    """Size of `scan_changes`'s `cleared` buffer: a ray visits at most 2 cells per
+    cell length travelled (+ its first cell)."""
+    return n_rays * (2 * int(range_max / res) + 4)
 
 
 @njit(cache=True, inline="always")
@@ -152,8 +163,21 @@ def _stamp(dist, cost, uy, ux, nx, ny, kdy, kdx, kd, kc, k0):
             cost[v] = kc[k]
 
 
+@njit(cache=True, inline="always")
+def _stamp_flat(dist, cost, u, kflat, kd, kc):
+    """`_stamp` from entry 0 around a lethal cell whose whole kernel lies on the map."""
+    for k in range(kd.shape[0]):
+        v = u + kflat[k]
+        if kd[k] < dist[v]:
+            dist[v] = kd[k]
+            cost[v] = kc[k]
+
+
 @njit(cache=True)
-def apply_changes(lethal, dist, cost, nx, ny, cleared, marked, kdy, kdx, kd, kc, dirty, dirty_id):
+def apply_changes(
+    lethal, dist, cost, nx, ny, cleared, marked, kdy, kdx, kd, kc, kflat, kfirst, kr, dirty,
+    dirty_id,
+):  # fmt: skip
     """Set `cleared` cells free and `marked` cells lethal; update distance and cost.
 
     A new lethal cell can only lower distances, so its kernel is stamped with a min.
@@ -162,9 +186,16 @@ def apply_changes(lethal, dist, cost, nx, ny, cleared, marked, kdy, kdx, kd, kc,
     dist[v] < |v - u| that nearest cell is another one, which stays lethal. The rest
     are recomputed by walking the sorted kernel to the first lethal cell; as `dist`
     and `cost` are exact before the call, skipping the others changes no value.
-    `dirty` is a per-cell scratch stamp. Returns the bounding box (y0, y1, x0, x1,
-    exclusive ends) of the cleared cells' kernels, where costs may have decreased,
-    or y0 = -1 if none."""
+    The walk starts at the first entry as far as u (`kfirst`): nearer entries were
+    free, and those among them marked now are covered by the marked cells' stamps;
+    the cost is a function of the distance, so which of two equally near lethal
+    cells is found first does not matter.
+
+    `kflat` holds the kernel offsets as flat index steps and `kr` its half-width in
+    cells, so cells whose kernel lies on the map skip the bounds checks. `dirty` is
+    a per-cell scratch stamp. Returns the bounding box (y0, y1, x0, x1, exclusive
+    ends) of the cleared cells' kernels, where costs may have decreased, or y0 = -1
+    if none."""
     for i in range(cleared.shape[0]):
         lethal[cleared[i]] = False
     for i in range(marked.shape[0]):
@@ -176,25 +207,29 @@ def apply_changes(lethal, dist, cost, nx, ny, cleared, marked, kdy, kdx, kd, kc,
     bx1 = -1
     if cleared.shape[0] > 0:
         todo = np.empty(cleared.shape[0] * nk, dtype=np.int64)
+        start = np.empty(cleared.shape[0] * nk, dtype=np.int64)
         nt = 0
         for i in range(cleared.shape[0]):
             u = cleared[i]
             uy = u // nx
             ux = u - uy * nx
+            # The kernel reaches kr cells along both axes, so this is the box of
+            # its cells on the map.
+            by0 = min(by0, max(uy - kr, 0))
+            by1 = max(by1, min(uy + kr, ny - 1))
+            bx0 = min(bx0, max(ux - kr, 0))
+            bx1 = max(bx1, min(ux + kr, nx - 1))
             for k in range(nk):
                 jy = uy + kdy[k]
                 jx = ux + kdx[k]
                 if jy < 0 or jy >= ny or jx < 0 or jx >= nx:
                     continue
-                by0 = min(by0, jy)
-                by1 = max(by1, jy)
-                bx0 = min(bx0, jx)
-                bx1 = max(bx1, jx)
                 v = jy * nx + jx
                 if dirty[v] == dirty_id or dist[v] < kd[k]:
                     continue
                 dirty[v] = dirty_id
                 todo[nt] = v
+                start[nt] = kfirst[k] if dist[v] == kd[k] else 0
                 nt += 1
         for i in range(nt):
             v = todo[i]
@@ -202,21 +237,32 @@ def apply_changes(lethal, dist, cost, nx, ny, cleared, marked, kdy, kdx, kd, kc,
             vx = v - vy * nx
             d = np.float32(np.inf)
             cv = np.float32(0.0)
-            for k in range(nk):
-                jy = vy + kdy[k]
-                jx = vx + kdx[k]
-                if jy < 0 or jy >= ny or jx < 0 or jx >= nx:
-                    continue
-                if lethal[jy * nx + jx]:
-                    d = kd[k]
-                    cv = kc[k]
-                    break
+            if vy >= kr and vy < ny - kr and vx >= kr and vx < nx - kr:
+                for k in range(start[i], nk):
+                    if lethal[v + kflat[k]]:
+                        d = kd[k]
+                        cv = kc[k]
+                        break
+            else:
+                for k in range(start[i], nk):
+                    jy = vy + kdy[k]
+                    jx = vx + kdx[k]
+                    if jy < 0 or jy >= ny or jx < 0 or jx >= nx:
+                        continue
+                    if lethal[jy * nx + jx]:
+                        d = kd[k]
+                        cv = kc[k]
+                        break
             dist[v] = d
             cost[v] = cv
     for i in range(marked.shape[0]):
         u = marked[i]
         uy = u // nx
-        _stamp(dist, cost, uy, u - uy * nx, nx, ny, kdy, kdx, kd, kc, 0)
+        ux = u - uy * nx
+        if uy >= kr and uy < ny - kr and ux >= kr and ux < nx - kr:
+            _stamp_flat(dist, cost, u, kflat, kd, kc)
+        else:
+            _stamp(dist, cost, uy, ux, nx, ny, kdy, kdx, kd, kc, 0)
     if by1 < 0:
         return -1, -1, -1, -1
     return by0, by1 + 1, bx0, bx1 + 1
@@ -267,3 +313,29 @@ def changed_cells(cleared, marked, nx):
     if y1 < y0:
         return lc, lm, (0, 0, 0, 0)
     return lc, lm, (y0, y1 + 1, x0, x1 + 1)
+
+
+@njit(cache=True)
+def update_from_scan(
+    lethal, dist, cost, stamp, dirty, scan_id, nx, ny, x0, y0, res, px, py, yaw, ranges,
+    angles, range_min, range_max, clear_margin, clear_tol, kdy, kdx, kd, kc, kflat, kfirst,
+    kr, hits, cleared, ray_cos, ray_sin,
+):  # fmt: skip
+    """`scan_changes`, `changed_cells` and, if any cell changed, `apply_changes` (with
+    dirty stamp scan_id + 1) in one call. Returns the (K, 2) cleared and marked
+    cells, their bounding box, the decrease box of `apply_changes` (y0 = -1 if
+    none) and whether any cell changed."""
+    nc, nm = scan_changes(
+        lethal, stamp, scan_id, nx, ny, x0, y0, res, px, py, yaw, ranges, angles, range_min,
+        range_max, clear_margin, clear_tol, hits, cleared, ray_cos, ray_sin,
+    )  # fmt: skip
+    cl = cleared[:nc]
+    mk = hits[:nm]
+    lc, lm, bbox = changed_cells(cl, mk, nx)
+    if nc == 0 and nm == 0:
+        return lc, lm, bbox, (-1, -1, -1, -1), False
+    dec = apply_changes(
+        lethal, dist, cost, nx, ny, cl, mk, kdy, kdx, kd, kc, kflat, kfirst, kr, dirty,
+        scan_id + 1,
+    )  # fmt: skip
+    return lc, lm, bbox, dec, True

@@ -74,6 +74,11 @@ class Costmap:
         self._scan_stamp = np.zeros(ny * nx, dtype=np.int64)
         self._dirty = np.zeros(ny * nx, dtype=np.int64)
         self._scan_id = 0
+        # Scratch buffers of `scan_changes`, grown to the largest scan seen.
+        self._hits = np.empty(0, dtype=np.int64)
+        self._cleared = np.empty(0, dtype=np.int64)
+        self._ray_cos = np.empty(0)
+        self._ray_sin = np.empty(0)
         self.version = 0
         self.decreases: list[tuple[int, tuple[int, int, int, int]]] = []
         self.last_cleared = np.empty((0, 2), dtype=np.int64)
@@ -92,6 +97,12 @@ class Costmap:
         kd = d[keep][order]
         self._kd = kd.astype(np.float32)
         self._kc = inflation_cost(kd, self.robot_radius, self.inflation_radius, self.cost_scaling)
+        # Flat index steps of the offsets, the first entry at each entry's distance
+        # and the half-width in cells, for `apply_changes`.
+        nx = self.lethal.shape[1]
+        self._kflat = self._kdy * nx + self._kdx
+        self._kfirst = np.searchsorted(self._kd, self._kd, side="left").astype(np.int64)
+        self._kr = int(np.abs(self._kdy).max())
 
     def _recompute_all(self):
         """Distance and cost of every cell from scratch: the kernel stamped from every
@@ -114,27 +125,34 @@ class Costmap:
         Returns True if any cell became lethal or free."""
         self._scan_id += 1
         ny, nx = self.lethal.shape
-        x, y, yaw = float(pose[0]), float(pose[1]), float(pose[2])
-        cleared, marked = _k.scan_changes(
-            self.lethal.reshape(-1),
-            self._scan_stamp,
-            self._scan_id,
-            nx,
-            ny,
-            self.grid.origin[0],
-            self.grid.origin[1],
+        ranges = np.ascontiguousarray(ranges, dtype=np.float64)
+        angles = np.ascontiguousarray(angles, dtype=np.float64)
+        range_max = float(range_max)
+        n = ranges.shape[0]
+        if self._hits.shape[0] < n:
+            self._hits = np.empty(n, dtype=np.int64)
+            self._ray_cos = np.empty(n)
+            self._ray_sin = np.empty(n)
+        need = _k.clear_capacity(n, range_max, self.resolution)
+        if self._cleared.shape[0] < need:
+            self._cleared = np.empty(need, dtype=np.int64)
+        origin = self.grid.origin
+        lc, lm, bbox, dec, changed = _k.update_from_scan(
+            self.lethal.reshape(-1), self.dist.reshape(-1), self.cost.reshape(-1),
+            self._scan_stamp, self._dirty, self._scan_id, nx, ny, origin[0], origin[1],
             self.resolution,
-            x,
-            y,
-            yaw,
-            np.ascontiguousarray(ranges, dtype=np.float64),
-            np.ascontiguousarray(angles, dtype=np.float64),
-            float(range_min),
-            float(range_max),
-            self.clear_margin,
-            self.clear_tolerance,
-        )
-        return self._apply(cleared, marked)
+            float(pose[0]), float(pose[1]), float(pose[2]), ranges, angles, float(range_min),
+            range_max, self.clear_margin, self.clear_tolerance, self._kdy, self._kdx, self._kd,
+            self._kc, self._kflat, self._kfirst, self._kr, self._hits, self._cleared,
+            self._ray_cos, self._ray_sin,
+        )  # fmt: skip
+        self.last_cleared, self.last_marked = lc, lm
+        if not changed:
+            self.last_bbox = None
+            return False
+        self._scan_id += 1
+        self._logged(dec, bbox)
+        return True
 
     def set_cells(self, cells, lethal: bool) -> bool:
         """Force cells (K, 2) (iy, ix) lethal or free (e.g. a bumper hit). Returns changed."""
@@ -154,26 +172,22 @@ class Costmap:
             self.last_bbox = None
             return False
         self._scan_id += 1
-        y0, y1, x0, x1 = _k.apply_changes(
-            self.lethal.reshape(-1),
-            self.dist.reshape(-1),
-            self.cost.reshape(-1),
-            nx,
-            ny,
-            cleared,
-            marked,
-            self._kdy,
-            self._kdx,
-            self._kd,
-            self._kc,
-            self._dirty,
-            self._scan_id,
-        )
+        dec = _k.apply_changes(
+            self.lethal.reshape(-1), self.dist.reshape(-1), self.cost.reshape(-1), nx, ny,
+            cleared, marked,
+            self._kdy, self._kdx, self._kd, self._kc, self._kflat, self._kfirst, self._kr,
+            self._dirty, self._scan_id,
+        )  # fmt: skip
+        self._logged(dec, bbox)
+        return True
+
+    def _logged(self, dec, bbox) -> None:
+        """Count a change; log its decrease box `dec` (y0 = -1: none) and cell box."""
         self.version += 1
+        y0, y1, x0, x1 = dec
         if y0 >= 0:
             self.decreases.append((self.version, (int(y0), int(y1), int(x0), int(x1))))
         self.last_bbox = bbox
-        return True
 
     # ------------------------------------------------------------------ queries
     @property

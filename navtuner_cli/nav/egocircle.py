@@ -32,6 +32,37 @@ import numpy as np
 from numba import njit
 
 
+@njit(cache=True, inline="always")
+def _put(b, r, x, y, k, out_xy, out_r, out_cnt):
+    """Insert point (x, y) at range `r` into bin `b`, keeping the `k` nearest sorted by
+    range (an equal range goes after the points already there)."""
+    c = out_cnt[b]
+    if c == k and r >= out_r[b, k - 1]:
+        return
+    j = c if c < k else k - 1
+    while j > 0 and out_r[b, j - 1] > r:
+        out_r[b, j] = out_r[b, j - 1]
+        out_xy[b, j, 0] = out_xy[b, j - 1, 0]
+        out_xy[b, j, 1] = out_xy[b, j - 1, 1]
+        j -= 1
+    out_r[b, j] = r
+    out_xy[b, j, 0] = x
+    out_xy[b, j, 1] = y
+    if c < k:
+        out_cnt[b] = c + 1
+
+
+@njit(cache=True, inline="always")
+def _bin(x, y, width, n_bins):
+    """Angular bin of robot-frame point (x, y): int((atan2(y, x) + pi) / width)."""
+    b = int((np.arctan2(y, x) + np.pi) / width)
+    if b >= n_bins:
+        return n_bins - 1
+    if b < 0:
+        return 0
+    return b
+
+
 @njit(cache=True)
 def _insert(px, py, n_bins, k, max_range, out_xy, out_r, out_cnt):
     """Bin points (robot frame), keeping the `k` nearest per bin sorted by range."""
@@ -42,30 +73,16 @@ def _insert(px, py, n_bins, k, max_range, out_xy, out_r, out_cnt):
         r = np.sqrt(x * x + y * y)
         if r > max_range or r < 1e-6:
             continue
-        b = int((np.arctan2(y, x) + np.pi) / width)
-        if b >= n_bins:
-            b = n_bins - 1
-        elif b < 0:
-            b = 0
-        c = out_cnt[b]
-        if c == k and r >= out_r[b, k - 1]:
-            continue
-        j = c if c < k else k - 1
-        while j > 0 and out_r[b, j - 1] > r:
-            out_r[b, j] = out_r[b, j - 1]
-            out_xy[b, j, 0] = out_xy[b, j - 1, 0]
-            out_xy[b, j, 1] = out_xy[b, j - 1, 1]
-            j -= 1
-        out_r[b, j] = r
-        out_xy[b, j, 0] = x
-        out_xy[b, j, 1] = y
-        if c < k:
-            out_cnt[b] = c + 1
+        _put(_bin(x, y, width, n_bins), r, x, y, k, out_xy, out_r, out_cnt)
 
 
 @njit(cache=True)
 def _update(xy, cnt, dx, dy, dth, scan_r, scan_a, range_min, range_max, max_range, tol, k):
-    """One egocircle update; returns the new (xy, r, cnt) arrays."""
+    """One egocircle update; returns the new (xy, r, cnt) arrays.
+
+    Each point's range and bin are computed once and the point goes straight into
+    the new bins (`_insert`'s rules): first the moved stored points, bin by bin, then
+    the scan's returns; that order decides between points at equal range."""
     n_bins = cnt.shape[0]
     width = 2.0 * np.pi / n_bins
     c = np.cos(dth)
@@ -93,13 +110,10 @@ def _update(xy, cnt, dx, dy, dth, scan_r, scan_a, range_min, range_max, max_rang
                     obs[q] = fill
         prev_b = b
         prev_r = r
+    out_xy = np.zeros((n_bins, k, 2))
+    out_r = np.full((n_bins, k), np.inf)
+    out_cnt = np.zeros(n_bins, dtype=np.int64)
     # Move the stored points into the new robot frame and drop seen-through ones.
-    total = 0
-    for b in range(n_bins):
-        total += cnt[b]
-    px = np.empty(total + n_rays)
-    py = np.empty(total + n_rays)
-    m = 0
     for b in range(n_bins):
         for q in range(cnt[b]):
             x0 = xy[b, q, 0] - dx
@@ -107,24 +121,78 @@ def _update(xy, cnt, dx, dy, dth, scan_r, scan_a, range_min, range_max, max_rang
             x = c * x0 + s * y0
             y = -s * x0 + c * y0
             r = np.sqrt(x * x + y * y)
-            nb = int((np.arctan2(y, x) + np.pi) / width)
-            nb = min(max(nb, 0), n_bins - 1)
+            nb = _bin(x, y, width, n_bins)
             if np.isfinite(obs[nb]) and r < obs[nb] - tol:
                 continue
-            px[m] = x
-            py[m] = y
-            m += 1
+            if r > max_range or r < 1e-6:
+                continue
+            _put(nb, r, x, y, k, out_xy, out_r, out_cnt)
     for j in range(n_rays):
         r = scan_r[j]
         if np.isfinite(r) and range_min <= r <= range_max:
-            px[m] = r * np.cos(scan_a[j])
-            py[m] = r * np.sin(scan_a[j])
+            x = r * np.cos(scan_a[j])
+            y = r * np.sin(scan_a[j])
+            rr = np.sqrt(x * x + y * y)
+            if rr > max_range or rr < 1e-6:
+                continue
+            _put(_bin(x, y, width, n_bins), rr, x, y, k, out_xy, out_r, out_cnt)
+    return out_xy, out_r, out_cnt
+
+
+@njit(cache=True)
+def _boundary_points(lethal, x0, y0, res, px, py, yaw, radius):
+    """Lethal cells with a free 4-neighbour within `radius` of (px, py), as robot-frame
+    points. A cell centre lies up to half a cell inside the obstacle, so each point is
+    moved onto the cell's free faces (its corner where two faces are free): the
+    planner's clearances are then not overestimated by half a cell."""
+    ny, nx = lethal.shape
+    reach = radius + res
+    ix0 = max(int(np.floor((px - reach - x0) / res)), 0)
+    ix1 = min(int(np.floor((px + reach - x0) / res)) + 1, nx)
+    iy0 = max(int(np.floor((py - reach - y0) / res)), 0)
+    iy1 = min(int(np.floor((py + reach - y0) / res)) + 1, ny)
+    c, s = np.cos(yaw), np.sin(yaw)
+    out = np.empty((max((iy1 - iy0) * (ix1 - ix0), 0), 2))
+    m = 0
+    half = 0.5 * res
+    r2 = reach * reach
+    for iy in range(iy0, iy1):
+        for ix in range(ix0, ix1):
+            if not lethal[iy, ix]:
+                continue
+            fs = iy > 0 and not lethal[iy - 1, ix]
+            fn = iy < ny - 1 and not lethal[iy + 1, ix]
+            fw = ix > 0 and not lethal[iy, ix - 1]
+            fe = ix < nx - 1 and not lethal[iy, ix + 1]
+            if not (fs or fn or fw or fe):
+                continue
+            x = x0 + (ix + 0.5) * res - px
+            y = y0 + (iy + 0.5) * res - py
+            if fe:
+                x += half
+            if fw:
+                x -= half
+            if fn:
+                y += half
+            if fs:
+                y -= half
+            if x * x + y * y > r2:
+                continue
+            out[m, 0] = c * x + s * y
+            out[m, 1] = -s * x + c * y
             m += 1
+    return out[:m]
+
+
+@njit(cache=True)
+def _static_from_lethal(lethal, x0, y0, res, px, py, yaw, radius, n_bins, k, max_range):
+    """The static layer (xy, r) of `set_static(_boundary_points(...))` in one call."""
+    pts = _boundary_points(lethal, x0, y0, res, px, py, yaw, radius)
     out_xy = np.zeros((n_bins, k, 2))
     out_r = np.full((n_bins, k), np.inf)
     out_cnt = np.zeros(n_bins, dtype=np.int64)
-    _insert(px[:m], py[:m], n_bins, k, max_range, out_xy, out_r, out_cnt)
-    return out_xy, out_r, out_cnt
+    _insert(pts[:, 0], pts[:, 1], n_bins, k, max_range, out_xy, out_r, out_cnt)
+    return out_xy, out_r
 
 
 @njit(cache=True)
@@ -226,13 +294,31 @@ class EgoCircle:
         _insert(pts[:, 0], pts[:, 1], self.n_bins, self.points_per_bin, self.max_range, xy, r, cnt)
         self._static = (xy, r)
 
+    def set_static_from_lethal(
+        self, lethal: np.ndarray, x0: float, y0: float, res: float,
+        px: float, py: float, yaw: float, radius: float,
+    ) -> None:  # fmt: skip
+        """`set_static` of the robot-frame points on the free faces of the lethal cells
+        (bool (ny, nx) grid with origin (x0, y0) and cell size `res`) within `radius`
+        of the robot at (px, py, yaw): each point sits on its cell's free faces (the
+        corner where two are free), so clearances are not overestimated by half a
+        cell. The same arrays as `set_static(_boundary_points(...))`, in one call."""
+        self._static = _static_from_lethal(
+            lethal, float(x0), float(y0), float(res), float(px), float(py), float(yaw),
+            float(radius), self.n_bins, self.points_per_bin, self.max_range,
+        )  # fmt: skip
+
     def min_ranges(self) -> np.ndarray:
         """(n_bins,) nearest stored range per bin, inf where a bin is empty [m]."""
         return self._r[:, 0].copy()
 
     def ranges(self, radius: float) -> np.ndarray:
         """(n_bins,) nearest range per bin clipped at `radius` (the egocircle radius d_LA)."""
-        r = self._r[:, 0] if self._static is None else np.minimum(self._r[:, 0], self._static[1][:, 0])
+        r = (
+            self._r[:, 0]
+            if self._static is None
+            else np.minimum(self._r[:, 0], self._static[1][:, 0])
+        )
         return np.minimum(r, float(radius))
 
     def points(self, radius: float) -> np.ndarray:

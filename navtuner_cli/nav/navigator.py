@@ -112,7 +112,11 @@ class Navigator:
 
         l0 = time.perf_counter()
         if self.planner_spec.static_in_egocircle:
-            self.egocircle.set_static(self._map_points(pose))
+            cm = self.costmap
+            self.egocircle.set_static_from_lethal(
+                cm.lethal, cm.grid.origin[0], cm.grid.origin[1], cm.resolution,
+                float(pose[0]), float(pose[1]), float(pose[2]), float(self.params.max_depth),
+            )  # fmt: skip
         local = self.local_planner.plan(
             t, pose, velocity, self.egocircle, self.path, self.goal,
             field=self.global_planner.field_lookup() if self.plan is not None else None,
@@ -127,14 +131,6 @@ class Navigator:
             self._infeasible_since = None
             self.recovery = ""
         return NavStep(v, w, local, bool(reason), reason)
-
-    def _map_points(self, pose: np.ndarray) -> np.ndarray:
-        """Robot-frame points on the free faces of the costmap's lethal cells within d_LA."""
-        cm = self.costmap
-        return _boundary_points(
-            cm.lethal, cm.grid.origin[0], cm.grid.origin[1], cm.resolution,
-            float(pose[0]), float(pose[1]), float(pose[2]), float(self.params.max_depth),
-        )  # fmt: skip
 
     def _replan_reason(self, t: float, map_changed: bool) -> str:
         if self._force_replan or self.plan is None:
@@ -204,51 +200,6 @@ class Navigator:
         if t - self._infeasible_since >= self.planner_spec.recovery_after:
             return 0.0, self.planner_spec.recovery_turn_rate, "rotate"
         return 0.0, 0.0, "stop"
-
-
-@njit(cache=True)
-def _boundary_points(lethal, x0, y0, res, px, py, yaw, radius):
-    """Lethal cells with a free 4-neighbour within `radius` of (px, py), as robot-frame
-    points. A cell centre lies up to half a cell inside the obstacle, so each point is
-    moved onto the cell's free faces (its corner where two faces are free): the
-    planner's clearances are then not overestimated by half a cell."""
-    ny, nx = lethal.shape
-    reach = radius + res
-    ix0 = max(int(np.floor((px - reach - x0) / res)), 0)
-    ix1 = min(int(np.floor((px + reach - x0) / res)) + 1, nx)
-    iy0 = max(int(np.floor((py - reach - y0) / res)), 0)
-    iy1 = min(int(np.floor((py + reach - y0) / res)) + 1, ny)
-    c, s = np.cos(yaw), np.sin(yaw)
-    out = np.empty((max((iy1 - iy0) * (ix1 - ix0), 0), 2))
-    m = 0
-    half = 0.5 * res
-    r2 = reach * reach
-    for iy in range(iy0, iy1):
-        for ix in range(ix0, ix1):
-            if not lethal[iy, ix]:
-                continue
-            fs = iy > 0 and not lethal[iy - 1, ix]
-            fn = iy < ny - 1 and not lethal[iy + 1, ix]
-            fw = ix > 0 and not lethal[iy, ix - 1]
-            fe = ix < nx - 1 and not lethal[iy, ix + 1]
-            if not (fs or fn or fw or fe):
-                continue
-            x = x0 + (ix + 0.5) * res - px
-            y = y0 + (iy + 0.5) * res - py
-            if fe:
-                x += half
-            if fw:
-                x -= half
-            if fn:
-                y += half
-            if fs:
-                y -= half
-            if x * x + y * y > r2:
-                continue
-            out[m, 0] = c * x + s * y
-            out[m, 1] = -s * x + c * y
-            m += 1
-    return out[:m]
 
 
 @njit(cache=True)

@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from navtuner_cli.nav.navigator import Navigator, _boundary_points
+from navtuner_cli.nav.egocircle import _boundary_points
+from navtuner_cli.nav.navigator import Navigator
 from navtuner_cli.params import Params
 from navtuner_cli.spec import PlannerSpec, RobotSpec
 from navtuner_cli.worlds.grid import Grid
