@@ -10,6 +10,7 @@ search from the goal gives costs-to-go directly.
 Priority queue: an indexed binary min-heap (`hk` keys, `hn` nodes, `pos[node]` = slot,
 -1 when absent) with decrease-key, so it never holds more than one entry per cell.
 The buffers are owned by the caller and reused; kernels leave `pos` all -1.
+`dijkstra_field`, which reaches the whole map, uses a bucket queue instead.
 """
 
 from __future__ import annotations
@@ -32,22 +33,28 @@ TIE_BREAK = 1e-10
 
 
 @njit(cache=True, inline="always")
-def _edge(c, nx, ny, u, k, w, res):
-    """Neighbour k of u and the move cost; (-1, 0.0) if the move is not allowed."""
-    iy = u // nx
-    ix = u - iy * nx
+def _neighbour(nx, ny, u, iy, ix, k):
+    """Neighbour k of u = iy * nx + ix, -1 off the map."""
     jy = iy + _DY[k]
     jx = ix + _DX[k]
     if jy < 0 or jy >= ny or jx < 0 or jx >= nx:
-        return -1, 0.0
-    v = jy * nx + jx
+        return -1
+    return jy * nx + jx
+
+
+@njit(cache=True, inline="always")
+def _move_cost(c, u, v, k, w, res):
+    """(allowed, cost) of the move k from u to its neighbour v (the module's model).
+
+    Apart from `_neighbour` so that a search can skip a neighbour (closed, or with
+    a field value no move from u can lower) before pricing the move."""
     cv = np.float64(c[v])
     if not cv < np.inf:
-        return -1, 0.0
+        return False, 0.0
     if k >= 4:
-        if not c[iy * nx + jx] < np.inf or not c[jy * nx + ix] < np.inf:
-            return -1, 0.0
-    return v, _STEP[k] * res * (1.0 + w * 0.5 * (np.float64(c[u]) + cv))
+        if not c[u + _DX[k]] < np.inf or not c[v - _DX[k]] < np.inf:
+            return False, 0.0
+    return True, _STEP[k] * res * (1.0 + w * 0.5 * (np.float64(c[u]) + cv))
 
 
 @njit(cache=True, inline="always")
@@ -127,9 +134,14 @@ def _propagate(c, nx, ny, w, res, field, hk, hn, pos, size):
         u, size = _pop(hk, hn, pos, size)
         popped += 1
         fu = field[u]
+        iy = u // nx
+        ix = u - iy * nx
         for k in range(8):
-            v, e = _edge(c, nx, ny, u, k, w, res)
-            if v < 0:
+            v = _neighbour(nx, ny, u, iy, ix, k)
+            if v < 0 or not field[v] > fu:
+                continue
+            ok, e = _move_cost(c, u, v, k, w, res)
+            if not ok:
                 continue
             nd = fu + e
             if nd < field[v]:
@@ -138,41 +150,161 @@ def _propagate(c, nx, ny, w, res, field, hk, hn, pos, size):
     return popped
 
 
+@njit(cache=True, inline="always")
+def _bucket_unlink(head, nxt, prv, slot, u):
+    a = prv[u]
+    b = nxt[u]
+    if a >= 0:
+        nxt[a] = b
+    else:
+        head[slot[u]] = b
+    if b >= 0:
+        prv[b] = a
+    slot[u] = -1
+
+
 @njit(cache=True)
-def dijkstra_field(c, nx, ny, w, res, goal, field, hk, hn, pos):
+def dijkstra_field(c, nx, ny, w, res, goal, field, nxt, slot):
     """Exact cost-to-goal of every cell into `field` (inf where unreachable).
 
-    Returns the number of expanded cells."""
+    A bucket queue (Dial's algorithm) instead of the heap: bucket b holds the cells
+    whose tentative value d has int(d * (1 / res)) == b, as doubly linked lists in
+    a ring of slots longer than the longest move, scanned in turn until all are
+    empty. Every move costs at least `res`, so a cell mostly settles the
+    first time it is scanned; when rounding leaves a relaxed neighbour in the
+    bucket being scanned it is simply scanned again (label correcting). The result
+    does not depend on the scan order: on termination every reached cell has been
+    scanned with its final value, so field[v] == min over moves u->v of
+    field[u] + cost (the same float sums as the heap's), field[goal] == 0, and for
+    positive move costs that fixpoint is unique. `nxt` and `slot` are per-cell
+    int64 scratch (the heap's `hn` and `pos` buffers): the list links and each
+    cell's slot, -1 when in none, so `slot` must be all -1 on entry, as `pos` is,
+    and is so again on return. Returns the number of scanned cells."""
     field[:] = np.inf
     if not c[goal] < np.inf:
         return 0
+    n = nx * ny
+    cmax = 0.0
+    for i in range(n):
+        ci = np.float64(c[i])
+        if ci < np.inf and ci > cmax:
+            cmax = ci
+    inv = 1.0 / res
+    # Buckets a move can reach ahead of the scanned one, plus slack for rounding.
+    span = math.sqrt(2.0) * (1.0 + w * cmax) + 3.0
+    nb = 8
+    while nb < span:
+        nb *= 2
+    mask = nb - 1
+    head = np.full(nb, -1, dtype=np.int64)
+    prv = np.empty(n, dtype=np.int64)
     field[goal] = 0.0
-    size = _push(hk, hn, pos, 0, goal, 0.0)
-    return _propagate(c, nx, ny, w, res, field, hk, hn, pos, size)
+    head[0] = goal
+    nxt[goal] = -1
+    prv[goal] = -1
+    slot[goal] = 0
+    queued = 1
+    scanned = 0
+    b = 0
+    while queued > 0:
+        s = b & mask
+        while head[s] >= 0:
+            u = head[s]
+            _bucket_unlink(head, nxt, prv, slot, u)
+            queued -= 1
+            scanned += 1
+            fu = field[u]
+            iy = u // nx
+            ix = u - iy * nx
+            for k in range(8):
+                v = _neighbour(nx, ny, u, iy, ix, k)
+                if v < 0 or not field[v] > fu:
+                    continue
+                ok, e = _move_cost(c, u, v, k, w, res)
+                if not ok:
+                    continue
+                nd = fu + e
+                if nd < field[v]:
+                    field[v] = nd
+                    t = np.int64(nd * inv) & mask
+                    if slot[v] >= 0:
+                        if slot[v] == t:
+                            continue
+                        _bucket_unlink(head, nxt, prv, slot, v)
+                    else:
+                        queued += 1
+                    h = head[t]
+                    nxt[v] = h
+                    prv[v] = -1
+                    if h >= 0:
+                        prv[h] = v
+                    head[t] = v
+                    slot[v] = t
+        b += 1
+    return scanned
 
 
 @njit(cache=True)
-def repair_field(c, nx, ny, w, res, field, y0, y1, x0, x1, hk, hn, pos):
+def repair_field(c, nx, ny, w, res, field, boxes, hk, hn, pos):
     """Restore consistency of a cost-to-go lower bound after costs decreased.
 
-    Every cell whose moves may have become cheaper lies in rows y0..y1-1, columns
-    x0..x1-1 (the caller includes the 1-cell ring, for the corner-cutting rule).
-    Afterwards field[u] <= cost(u, v) + field[v] holds for every allowed move again,
-    so `field` stays an admissible, consistent A* heuristic. Returns relaxed cells."""
+    Every cell whose moves may have become cheaper lies in one of the boxes, rows
+    (y0, y1, x0, x1) of `boxes`: rows y0..y1-1, columns x0..x1-1 (the caller
+    includes the 1-cell ring, for the corner-cutting rule). Afterwards
+    field[u] <= cost(u, v) + field[v] holds for every allowed move again, so `field`
+    stays an admissible, consistent A* heuristic.
+
+    The union of the boxes is scanned once, row by row, and then relaxed in one
+    Dijkstra pass. That equals repairing the boxes one after the other, float for
+    float: either way the result is the unique D with D[v] = min(field[v],
+    D[u] + cost(u, v) over the moves into v from any u if v is in a box, else from
+    the u with D[u] < field[u]); every candidate the one-by-one order sees from a
+    cell's intermediate value is matched or beaten by that cell's final one
+    (tests/nav/test_planner_kernels.py holds the one-by-one reference). Returns the
+    relaxed cells."""
+    nb = boxes.shape[0]
+    lo = np.empty(nb, dtype=np.int64)  # the row's column intervals, sorted by start
+    hi = np.empty(nb, dtype=np.int64)
+    ylo = ny
+    yhi = 0
+    for i in range(nb):
+        ylo = min(ylo, max(boxes[i, 0], 0))
+        yhi = max(yhi, min(boxes[i, 1], ny))
     size = 0
-    for iy in range(max(y0, 0), min(y1, ny)):
-        for ix in range(max(x0, 0), min(x1, nx)):
-            u = iy * nx + ix
-            if not c[u] < np.inf:
-                continue
-            best = field[u]
-            for k in range(8):
-                v, e = _edge(c, nx, ny, u, k, w, res)
-                if v >= 0 and field[v] + e < best:
-                    best = field[v] + e
-            if best < field[u]:
-                field[u] = best
-                size = _push(hk, hn, pos, size, u, best)
+    for iy in range(ylo, yhi):
+        m = 0
+        for i in range(nb):
+            if boxes[i, 0] <= iy < boxes[i, 1]:
+                a = max(boxes[i, 2], 0)
+                b = min(boxes[i, 3], nx)
+                if a >= b:
+                    continue
+                j = m
+                while j > 0 and lo[j - 1] > a:
+                    lo[j] = lo[j - 1]
+                    hi[j] = hi[j - 1]
+                    j -= 1
+                lo[j] = a
+                hi[j] = b
+                m += 1
+        end = 0
+        for i in range(m):
+            for ix in range(max(lo[i], end), hi[i]):
+                u = iy * nx + ix
+                if not c[u] < np.inf:
+                    continue
+                best = field[u]
+                for k in range(8):
+                    v = _neighbour(nx, ny, u, iy, ix, k)
+                    if v < 0 or not field[v] < best:
+                        continue
+                    ok, e = _move_cost(c, u, v, k, w, res)
+                    if ok and field[v] + e < best:
+                        best = field[v] + e
+                if best < field[u]:
+                    field[u] = best
+                    size = _push(hk, hn, pos, size, u, best)
+            end = max(end, hi[i])
     return _propagate(c, nx, ny, w, res, field, hk, hn, pos, size)
 
 
@@ -241,9 +373,14 @@ def astar(
             found = True
             break
         gu = g[u]
+        iy = u // nx
+        ix = u - iy * nx
         for k in range(8):
-            v, e = _edge(c, nx, ny, u, k, w, res)
+            v = _neighbour(nx, ny, u, iy, ix, k)
             if v < 0 or stamp[v] == done:
+                continue
+            ok, e = _move_cost(c, u, v, k, w, res)
+            if not ok:
                 continue
             ng = gu + e
             if stamp[v] < opened:
@@ -358,6 +495,191 @@ def escape_seeds(c, lethal, nx, ny, w, res, start, radius_cells):
                 wparent[li] = bi
                 wcell[li] = v
     return seeds[:nseeds].copy(), seed_g[:nseeds].copy(), wparent, wcell
+
+
+@njit(cache=True)
+def _block_sum(a, lo, n):
+    """a[lo:lo + n].sum() for n <= 128: numpy's unrolled leaf of its pairwise sum."""
+    if n < 8:
+        out = 0.0
+        for i in range(lo, lo + n):
+            out += a[i]
+        return out
+    r = a[lo : lo + 8].copy()
+    i = 8
+    m = n - n % 8
+    while i < m:
+        for j in range(8):
+            r[j] += a[lo + i + j]
+        i += 8
+    out = ((r[0] + r[1]) + (r[2] + r[3])) + ((r[4] + r[5]) + (r[6] + r[7]))
+    while i < n:
+        out += a[lo + i]
+        i += 1
+    return out
+
+
+@njit(cache=True)
+def _pairwise_sum(a):
+    """a.sum() as numpy computes it, bit for bit: blocks of up to 128 summed by
+    `_block_sum`, longer runs split at n // 2 rounded down to a multiple of 8 and
+    the halves added. numpy recurses; this walks the same tree with an explicit
+    stack (cached numba code must not be recursive)."""
+    n = a.shape[0]
+    if n <= 128:
+        return _block_sum(a, 0, n)
+    flo = np.empty(64, dtype=np.int64)  # frames: start, length, left half done, its sum
+    fn = np.empty(64, dtype=np.int64)
+    fdone = np.zeros(64, dtype=np.bool_)
+    fleft = np.empty(64)
+    top = 0
+    flo[0] = 0
+    fn[0] = n
+    while True:
+        m = fn[top]
+        if m > 128:
+            half = m // 2
+            half -= half % 8
+            flo[top + 1] = flo[top]
+            fn[top + 1] = half
+            fdone[top + 1] = False
+            top += 1
+            continue
+        val = _block_sum(a, flo[top], m)
+        top -= 1
+        while top >= 0 and fdone[top]:
+            val = fleft[top] + val
+            top -= 1
+        if top < 0:
+            return val
+        fleft[top] = val
+        fdone[top] = True
+        half = fn[top] // 2
+        half -= half % 8
+        flo[top + 1] = flo[top] + half
+        fn[top + 1] = fn[top] - half
+        fdone[top + 1] = False
+        top += 1
+
+
+# `plan_to_goal` outcomes (its first return value).
+PLAN_OFF_MAP = 0  # start or goal cell off the map: nothing done
+PLAN_GOAL_BLOCKED = 1  # goal cell not traversable: field not touched
+PLAN_NO_ESCAPE = 2  # field synced; the start has no way out
+PLAN_UNREACHABLE = 3  # field synced and searched; no path
+PLAN_FOUND = 4
+
+
+@njit(cache=True)
+def plan_to_goal(
+    c,
+    lethal,
+    nx,
+    ny,
+    w,
+    res,
+    x0,
+    y0,
+    gres,
+    x,
+    y,
+    goal_x,
+    goal_y,
+    goal,
+    field,
+    field_version,
+    version,
+    boxes,
+    escape_cells,
+    g,
+    parent,
+    stamp,
+    epoch,
+    hk,
+    hn,
+    pos,
+    closed,
+):
+    """One replan of `GlobalPlanner`: field sync, seeds, A*, path in world coordinates.
+
+    The start cell is (x, y)'s as `Grid.world_to_cell` finds it (origin x0, y0, cell
+    side gres); `goal` is the flat goal cell or -1 off the map. The field is built
+    from scratch on the first plan (`field_version` < 0) or when it lost the goal,
+    else the decrease `boxes` (ring included) are repaired if the costmap `version`
+    moved. A non-traversable start is left by `escape_seeds` within `escape_cells`.
+    A* runs as `astar(..., use_field=True)` with `epoch` + 1.
+
+    Returns (outcome PLAN_*, path cost, expanded cells, field built, path (N, 2) world
+    xy: start point, cell centres, goal point, cells (N, 2) (iy, ix), path length as
+    numpy's sum of the segment lengths)."""
+    no_path = np.empty((0, 2), dtype=np.float64)
+    no_cells = np.empty((0, 2), dtype=np.int64)
+    fx = np.floor((x - x0) / gres)
+    fy = np.floor((y - y0) / gres)
+    if goal < 0 or not (0.0 <= fx < nx and 0.0 <= fy < ny):
+        return PLAN_OFF_MAP, np.inf, 0, False, no_path, no_cells, 0.0
+    if not c[goal] < np.inf:
+        return PLAN_GOAL_BLOCKED, np.inf, 0, False, no_path, no_cells, 0.0
+    built = False
+    if field_version < 0 or field[goal] != 0.0:
+        dijkstra_field(c, nx, ny, w, res, goal, field, hn, pos)
+        built = True
+    elif version != field_version and boxes.shape[0] > 0:
+        repair_field(c, nx, ny, w, res, field, boxes, hk, hn, pos)
+    start = np.int64(fy) * nx + np.int64(fx)
+    escape = not c[start] < np.inf
+    if escape:
+        seeds, seed_g, wparent, wcell = escape_seeds(c, lethal, nx, ny, w, res, start, escape_cells)
+        if seeds.shape[0] == 0:
+            return PLAN_NO_ESCAPE, np.inf, 0, built, no_path, no_cells, 0.0
+    else:
+        seeds = np.full(1, start, dtype=np.int64)
+        seed_g = np.zeros(1)
+        wparent = no_cells[:, 0]
+        wcell = no_cells[:, 0]
+    total, expanded = astar(
+        c, nx, ny, w, res, goal, seeds, seed_g, field, True,
+        g, parent, stamp, epoch + 1, hk, hn, pos, closed,
+    )  # fmt: skip
+    if not total < np.inf:
+        return PLAN_UNREACHABLE, np.inf, expanded, built, no_path, no_cells, 0.0
+    tail = extract_path(parent, goal, nx)
+    npre = 0
+    wi = -1
+    if escape:
+        first = tail[0, 0] * nx + tail[0, 1]
+        for i in range(wcell.shape[0]):
+            if wcell[i] == first:
+                wi = wparent[i]
+                break
+        j = wi
+        while j >= 0:
+            npre += 1
+            j = wparent[j]
+    n = npre + tail.shape[0]
+    cells = np.empty((n, 2), dtype=np.int64)
+    j = wi
+    for i in range(npre - 1, -1, -1):
+        u = wcell[j]
+        cells[i, 0] = u // nx
+        cells[i, 1] = u % nx
+        j = wparent[j]
+    cells[npre:] = tail
+    path = np.empty((n, 2), dtype=np.float64)
+    for i in range(n):
+        path[i, 0] = x0 + (np.float64(cells[i, 1]) + 0.5) * gres
+        path[i, 1] = y0 + (np.float64(cells[i, 0]) + 0.5) * gres
+    path[0, 0] = x
+    path[0, 1] = y
+    path[n - 1, 0] = goal_x
+    path[n - 1, 1] = goal_y
+    length = 0.0
+    if n > 1:
+        seg = np.empty(n - 1)
+        for i in range(n - 1):
+            seg[i] = np.hypot(path[i + 1, 0] - path[i, 0], path[i + 1, 1] - path[i, 1])
+        length = _pairwise_sum(seg)
+    return PLAN_FOUND, total, expanded, built, path, cells, length
 
 
 @njit(cache=True)

@@ -42,11 +42,15 @@ class Plan:
 
 
 class _Buffers:
-    """Per-cell search state reused across searches (never cleared; see `astar`)."""
+    """Per-cell search state reused across searches (never cleared; see `astar`).
+
+    Only `stamp` (0: never opened) and `pos` (-1: not on the heap) need initial
+    values: `g` and `parent` are read only where the stamp says this search wrote
+    them, the rest are scratch."""
 
     def __init__(self, n: int):
-        self.g = np.zeros(n, dtype=np.float64)
-        self.parent = np.full(n, -1, dtype=np.int64)
+        self.g = np.empty(n, dtype=np.float64)
+        self.parent = np.empty(n, dtype=np.int64)
         self.stamp = np.zeros(n, dtype=np.int64)
         self.epoch = 0
         self.hk = np.empty(n, dtype=np.float64)
@@ -149,72 +153,18 @@ class GlobalPlanner:
         self.goal_xy = (float(goal_xy[0]), float(goal_xy[1]))
         gy, gx = costmap.grid.world_to_cell(self.goal_xy[0], self.goal_xy[1])
         self.goal_cell = (int(gy), int(gx))
+        inside = 0 <= self.goal_cell[0] < ny and 0 <= self.goal_cell[1] < nx
+        self._goal = self.goal_cell[0] * nx + self.goal_cell[1] if inside else -1
+        self._no_boxes = np.empty((0, 4), dtype=np.int64)
 
-    def _goal_flat(self) -> int | None:
-        gy, gx = self.goal_cell
-        ny, nx = self.costmap.cost.shape
-        if not (0 <= gy < ny and 0 <= gx < nx):
-            return None
-        return gy * nx + gx
-
-    def _sync_field(self, goal: int):
-        cm = self.costmap
-        ny, nx = cm.cost.shape
-        c = cm.cost.reshape(-1)
-        res, w, buf = cm.resolution, self.cost_weight, self._buf
-        if self._field_version < 0 or self._field[goal] != 0.0:
-            _s.dijkstra_field(c, nx, ny, w, res, goal, self._field, buf.hk, buf.hn, buf.pos)
-            self.field_builds += 1
-        elif cm.version != self._field_version:
-            for version, (y0, y1, x0, x1) in cm.decreases[self._decrease_index :]:
-                if version > self._field_version:
-                    _s.repair_field(
-                        c,
-                        nx,
-                        ny,
-                        w,
-                        res,
-                        self._field,
-                        y0 - 1,
-                        y1 + 1,
-                        x0 - 1,
-                        x1 + 1,
-                        buf.hk,
-                        buf.hn,
-                        buf.pos,
-                    )
-                    self.field_repairs += 1
-        self._field_version = cm.version
-        self._decrease_index = len(cm.decreases)
-
-    def _seeds(self, start: int):
-        cm = self.costmap
-        c = cm.cost.reshape(-1)
-        if np.isfinite(c[start]):
-            return np.array([start], dtype=np.int64), np.zeros(1), None
-        ny, nx = cm.cost.shape
-        seeds, seed_g, wparent, wcell = _s.escape_seeds(
-            c,
-            cm.lethal.reshape(-1),
-            nx,
-            ny,
-            self.cost_weight,
-            cm.resolution,
-            start,
-            self.escape_cells,
-        )
-        return seeds, seed_g, (wparent, wcell)
-
-    def _escape_prefix(self, escape, seed: int) -> list[int]:
-        """Flat cells from the start to `seed` (exclusive) through the escape window."""
-        wparent, wcell = escape
-        i = int(np.flatnonzero(wcell == seed)[0])
-        chain = []
-        i = int(wparent[i])
-        while i >= 0:
-            chain.append(int(wcell[i]))
-            i = int(wparent[i])
-        return chain[::-1]
+    def _new_boxes(self) -> np.ndarray:
+        """Decrease boxes since the field's version, grown by the 1-cell ring, (K, 4)."""
+        fresh = self.costmap.decreases[self._decrease_index :]
+        fv = self._field_version
+        rows = [b for version, b in fresh if version > fv]
+        if not rows:
+            return self._no_boxes
+        return np.array(rows, dtype=np.int64) + np.array([-1, 1, -1, 1], dtype=np.int64)
 
     def cost_to_go(self, xy) -> np.ndarray:
         """Lower bound of the cost [weighted m] from world points to the goal, from the
@@ -243,48 +193,34 @@ class GlobalPlanner:
         """Optimal path from `start_xy` to the goal on the current costmap, or None."""
         cm = self.costmap
         ny, nx = cm.cost.shape
-        goal = self._goal_flat()
-        sy, sx = cm.grid.world_to_cell(float(start_xy[0]), float(start_xy[1]))
-        sy, sx = int(sy), int(sx)
-        if goal is None or not (0 <= sy < ny and 0 <= sx < nx):
+        origin = cm.grid.origin
+        buf = self._buf
+        version = cm.version
+        boxes = self._new_boxes() if version != self._field_version else self._no_boxes
+        outcome, total, expanded, built, path, cells, length = _s.plan_to_goal(
+            cm.cost.reshape(-1), cm.lethal.reshape(-1), nx, ny, self.cost_weight,
+            cm.resolution, float(origin[0]), float(origin[1]), float(cm.grid.resolution),
+            float(start_xy[0]), float(start_xy[1]), self.goal_xy[0], self.goal_xy[1],
+            self._goal, self._field, self._field_version, version, boxes,
+            self.escape_cells, buf.g, buf.parent, buf.stamp, buf.epoch, buf.hk, buf.hn,
+            buf.pos, buf.closed,
+        )  # fmt: skip
+        if outcome == _s.PLAN_OFF_MAP:
             return None
-        if not np.isfinite(cm.cost.reshape(-1)[goal]):
-            self.last_expanded = 0
-            return None
-        self._sync_field(goal)
-        start = sy * nx + sx
-        seeds, seed_g, escape = self._seeds(start)
-        if seeds.size == 0:
-            self.last_expanded = 0
-            return None
-        found, expanded = _search(
-            cm.cost.reshape(-1),
-            nx,
-            ny,
-            self.cost_weight,
-            cm.resolution,
-            goal,
-            seeds,
-            seed_g,
-            self._field,
-            True,
-            self._buf,
-        )
         self.last_expanded = expanded
-        if found is None:
+        if outcome == _s.PLAN_GOAL_BLOCKED:
             return None
-        cells, total = found
-        if escape is not None:
-            first = int(cells[0, 0]) * nx + int(cells[0, 1])
-            prefix = self._escape_prefix(escape, first)
-            if prefix:
-                pre = np.stack(np.divmod(np.asarray(prefix, dtype=np.int64), nx), axis=1)
-                cells = np.concatenate([pre, cells])
-        xs, ys = cm.grid.cell_to_world(cells[:, 0], cells[:, 1])
-        path = np.stack([xs, ys], axis=1)
-        path[0] = (float(start_xy[0]), float(start_xy[1]))
-        path[-1] = self.goal_xy
-        length = float(np.hypot(*np.diff(path, axis=0).T).sum()) if len(path) > 1 else 0.0
+        if built:
+            self.field_builds += 1
+        elif version != self._field_version:
+            self.field_repairs += len(boxes)
+        self._field_version = version
+        self._decrease_index = len(cm.decreases)
+        if outcome == _s.PLAN_NO_ESCAPE:
+            return None
+        buf.epoch += 1
+        if outcome != _s.PLAN_FOUND:
+            return None
         return Plan(path=path, cost=total, length=length, cells=cells, expanded=expanded)
 
 
