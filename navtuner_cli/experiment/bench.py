@@ -2,7 +2,10 @@
 
 - rtf_full: sim seconds per wall second of full DV episodes (maze, 200 obstacles);
 - rtf_floor: the simulator alone on the same worlds: scripted commands, scans at
-  the local rate and contact checks every physics step, no planning;
+  the local rate and contact checks every physics step, no planning. It runs on
+  each episode's world right after that episode, for a quarter of its sim time
+  (at least 6 s), so a change in the host's speed during the run affects both
+  figures alike;
 - floor_ratio = rtf_full / rtf_floor;
 - a breakdown of episode wall time per component;
 - global replan time (median, p95) in the maze and the office.
@@ -18,8 +21,8 @@ from navtuner_cli.config import load_spec
 from navtuner_cli.experiment.executors import limit_threads
 
 
-def floor_rtf(spec, sim_seconds: float) -> float:
-    """Real-time factor of the bare simulator loop on the spec's world."""
+def floor_run(spec, sim_seconds: float) -> tuple[float, float]:
+    """(sim seconds, wall seconds) of the bare simulator loop on the spec's world."""
     from navtuner_cli.sim.simulator import Simulator
     from navtuner_cli.worlds.build import world_from_spec
 
@@ -42,7 +45,7 @@ def floor_rtf(spec, sim_seconds: float) -> float:
         wall = time.perf_counter() - t0
     finally:
         sim.close()
-    return simulated / wall
+    return simulated, wall
 
 
 def run_bench(episodes: int = 10, office_episodes: int = 2, progress=None) -> dict:
@@ -53,27 +56,32 @@ def run_bench(episodes: int = 10, office_episodes: int = 2, progress=None) -> di
     # Warm up JIT-compiled kernels so compile time is not billed to the first episode.
     run_episode(load_spec([*base, "seed=9999", "episode.timeout=2"]))
 
-    sim_time = wall = 0.0
+    sim_time = wall = floor_sim = floor_wall = 0.0
     timing: dict[str, float] = {}
     replans_maze: list[float] = []
     outcomes: dict[str, int] = {}
     for seed in range(episodes):
-        r = run_episode(load_spec([*base, f"seed={seed}"]))
+        spec = load_spec([*base, f"seed={seed}"])
+        r = run_episode(spec)
         sim_time += r.time
         wall += r.wall_time
         outcomes[r.outcome] = outcomes.get(r.outcome, 0) + 1
         replans_maze += r.extra["replan_ms"]
         for k, v in r.extra["timing"].items():
             timing[k] = timing.get(k, 0.0) + v
+        fs, fw = floor_run(spec, sim_seconds=max(6.0, r.time / 4))
+        floor_sim += fs
+        floor_wall += fw
         if progress:
             progress(seed + 1, episodes + office_episodes)
-
-    floor = floor_rtf(load_spec([*base, "seed=0"]), sim_seconds=max(60.0, sim_time / 4))
+    floor = floor_sim / floor_wall
 
     replans_office: list[float] = []
     for seed in range(office_episodes):
         r = run_episode(
-            load_spec(["world=office", "obstacles.fraction=0.5", f"seed={seed}", "episode.timeout=60"])
+            load_spec(
+                ["world=office", "obstacles.fraction=0.5", f"seed={seed}", "episode.timeout=60"]
+            )
         )
         replans_office += r.extra["replan_ms"]
         if progress:
