@@ -428,9 +428,10 @@ def cycle(
     `current` is the followed class id (-1: none), `use_field` says whether `field` (the global planner's navigation
     function on an fnx x fny grid at origin fox, foy and resolution fres) may be read.
 
-    Returns (outcome, v, w, hit, best, blocked, switched, was_following, bands, n,
-    world poses, costs, raw costs, clearance, gap arrays (left, right, goal bin, kind,
-    goal, left point, right point), class ids per candidate, and the new state:
+    Returns (outcome, v, w, hit, best, blocked, switched, was_following, poses per
+    candidate, world poses (C, P, 3), scores (3, C: selection costs, raw costs,
+    clearance), gaps as (G, 4) ints (left, right, goal bin, kind) and (G, 6) floats
+    (goal, left point, right point), class ids per candidate, and the new state:
     class goals, class ids, current, last switch, next id, turn direction)."""
     radius = cfg[RADIUS]
     n_bins = ego_r.shape[0]
@@ -439,13 +440,11 @@ def cycle(
     dy = gy - py
     # --- goal reached: nothing planned, state kept
     if np.hypot(c * dx + s * dy, -s * dx + c * dy) <= cfg[GOAL_TOL]:
-        e2 = np.zeros((0, 2))
         ei = np.zeros(0, dtype=np.int64)
-        ef = np.zeros(0)
         return (
             GOAL_REACHED, 0.0, 0.0, -1, -1, False, False, False,
-            np.zeros((0, max_poses, 2)), ei, np.zeros((0, max_poses, 3)), ef, ef, ef,
-            ei, ei, ei, ei, e2, e2, e2, ei,
+            ei, np.zeros((0, max_poses, 3)), np.zeros((3, 0)),
+            np.zeros((0, 4), dtype=np.int64), np.zeros((0, 6)), ei,
             class_goals, class_ids, current, last_switch, next_id, turn_dir,
         )  # fmt: skip
 
@@ -590,9 +589,23 @@ def cycle(
     else:
         outcome = FEASIBLE
         v, w, turn_dir = command(bands[best], n[best], dts[best, 0], v0, w0, turn_dir, cfg)
+    # the arrays of the result, packed: each boxed array costs about a microsecond
+    scores = np.empty((3, C))
+    scores[0] = costs
+    scores[1] = raw
+    scores[2] = clear
+    gap_i = np.empty((g_n, 4), dtype=np.int64)
+    gap_f = np.empty((g_n, 6))
+    for g in range(g_n):
+        gap_i[g, 0] = lefts[g]
+        gap_i[g, 1] = rights[g]
+        gap_i[g, 2] = goal_bins[g]
+        gap_i[g, 3] = kinds[g]
+        gap_f[g, 0:2] = goals[g]
+        gap_f[g, 2:4] = left_pts[g]
+        gap_f[g, 4:6] = right_pts[g]
     return (
         outcome, v, w, hit, best, blocked, switched, was_following,
-        bands, n, world, costs, raw, clear,
-        lefts, rights, goal_bins, kinds, goals, left_pts, right_pts, classes,
+        n, world, scores, gap_i, gap_f, classes,
         new_goals_w, ids, current, last_switch, next_id, turn_dir,
     )  # fmt: skip

@@ -214,8 +214,7 @@ class LocalPlanner:
         p = self._params
         (
             outcome, v, w, hit, best, blocked, switched, was_following,
-            bands, n, world, costs, raw, clear,
-            lefts, rights, goal_bins, kinds, goals, left_pts, right_pts, classes,
+            n, world, scores, gap_i, gap_f, classes,
             self._class_goals, self._class_ids, self._current_id, self._last_switch,
             self._next_id, self._turn_dir,
         ) = _lc.cycle(
@@ -232,10 +231,10 @@ class LocalPlanner:
         if outcome == _lc.GOAL_REACHED:
             return LocalResult(feasible=True, reason="goal reached")
         result = LocalResult(
-            v=v, w=w, feasible=outcome == _lc.FEASIBLE, costs=costs, selected=best,
+            v=v, w=w, feasible=outcome == _lc.FEASIBLE, costs=scores[0], selected=best,
             switched=switched and was_following, reason=_REASONS[bool(blocked)],
-            classes=classes.tolist(), raw_costs=raw, clearance=clear, world=world, n=n,
-            gap_arrays=(lefts, rights, goal_bins, kinds, goals, left_pts, right_pts, n_bins),
+            classes=classes.tolist(), raw_costs=scores[1], clearance=scores[2], world=world, n=n,
+            gap_arrays=(*gap_i.T, gap_f[:, 0:2], gap_f[:, 2:4], gap_f[:, 4:6], n_bins),
         )  # fmt: skip
         if outcome == _lc.INFEASIBLE:
             result.reason = f"infeasible: pose {hit} of the selected trajectory collides"
