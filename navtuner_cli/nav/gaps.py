@@ -63,8 +63,24 @@ class Gap:
 
 
 @njit(cache=True)
+def _shrink(out, sin_t, cos_t, d, r2):
+    """out[k] = min(out[k], range where bin k's ray meets the disk of radius sqrt(r2)
+    around a point at range d and angular offset with sine sin_t[k], cosine cos_t[k]).
+    Where the ray misses the disk the root is NaN, which is never smaller."""
+    for k in range(out.shape[0]):
+        sd = d * sin_t[k]
+        t = d * cos_t[k] - np.sqrt(r2 - sd * sd)
+        if t < 0.0:
+            t = 0.0
+        cur = out[k]
+        out[k] = t if t < cur else cur
+
+
+@njit(cache=True)
 def inflate(ranges, radius, inflation):
-    """Polar inflation of clipped egocircle ranges by `inflation` [m] (module docstring)."""
+    """Polar inflation of clipped egocircle ranges by `inflation` [m] (module docstring).
+
+    The result is the minimum over all candidates, so their order does not matter."""
     n = ranges.shape[0]
     width = 2.0 * np.pi / n
     out = ranges.copy()
@@ -72,11 +88,13 @@ def inflate(ranges, radius, inflation):
     # The widest occluded half-width decides how far the trig tables reach; the
     # tables hold exactly the values sin(q * width), cos(q * width) that the
     # per-offset evaluation would compute.
+    hs = np.zeros(n, dtype=np.int64)
     hmax = 0
     for i in range(n):
         d = ranges[i]
         if inflation < d < radius:
             h = int(np.arcsin(inflation / d) / width) + 1
+            hs[i] = h
             if h > hmax:
                 hmax = h
     sin_t = np.empty(2 * hmax + 1)
@@ -99,27 +117,17 @@ def inflate(ranges, radius, inflation):
                 if j == n:
                     j = 0
             continue
-        half = np.arcsin(inflation / d)
-        h = int(half / width) + 1
-        # Every candidate range is at least d - inflation (the disk's nearest point),
-        # so bins already at or below that bound (less a margin far above rounding
-        # error) cannot change and are skipped without the square root.
-        bound = d - inflation - 1e-9
+        h = hs[i]
+        # bins i - h .. i + h, circularly, as at most two straight runs
+        w = 2 * h + 1
         j = (i - h) % n
-        for q in range(-h, h + 1):
-            cur = out[j]
-            if cur > bound:
-                sd = d * sin_t[q + hmax]
-                disc = r2 - sd * sd
-                if disc >= 0.0:
-                    t = d * cos_t[q + hmax] - np.sqrt(disc)
-                    if t < 0.0:
-                        t = 0.0
-                    if t < cur:
-                        out[j] = t
-            j += 1
-            if j == n:
-                j = 0
+        q0 = hmax - h
+        while w > 0:
+            run = min(w, n - j)
+            _shrink(out[j : j + run], sin_t[q0 : q0 + run], cos_t[q0 : q0 + run], d, r2)
+            q0 += run
+            w -= run
+            j = 0
     return out
 
 
