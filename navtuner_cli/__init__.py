@@ -7,6 +7,10 @@ try:
 except PackageNotFoundError:  # running from a source tree that is not installed
     __version__ = "0.0.0+unknown"
 
+from navtuner_cli import _kernel_cache  # noqa: E402
+
+_kernel_cache.check()
+
 
 # The gymnasium environment "navtuner_cli:NavTuner-v0" (navtuner_cli.learn.env).
 # gymnasium.make imports this package and then looks the id up, so the id must

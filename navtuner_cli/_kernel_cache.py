@@ -1,0 +1,53 @@
+"""Keep numba's on-disk kernel cache consistent with the package sources.
+
+numba drops a cached kernel when the kernel's own source file changes, but not
+when a kernel it calls (and compiles into itself) changed in another file: after
+an update of the sources, a cached kernel could go on running the old code of
+its callees, silently. So the package records the size and modification time of
+each of its source files next to the cache; when they differ from the recorded
+ones, every cached kernel of the package is removed and compiles afresh on first
+use (seconds, once).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent
+STAMP = "kernel-sources.stamp"
+
+
+def sources_digest(root: Path = ROOT) -> str:
+    """Digest of the path, size and modification time of every source file under `root`."""
+    h = hashlib.sha256()
+    for p in sorted(root.rglob("*.py")):
+        if "__pycache__" in p.parts:
+            continue
+        st = p.stat()
+        h.update(f"{p.relative_to(root).as_posix()}:{st.st_size}:{st.st_mtime_ns}\n".encode())
+    return h.hexdigest()
+
+
+def check(root: Path = ROOT) -> bool:
+    """Remove the cached kernels under `root` if its sources changed since they were
+    cached; True if it removed them. A read-only install is left as it is."""
+    digest = sources_digest(root)
+    stamp = root / "__pycache__" / STAMP
+    try:
+        if stamp.read_text() == digest:
+            return False
+    except OSError:
+        pass
+    try:
+        for f in root.rglob("*.nb[ic]"):
+            if f.parent.name == "__pycache__":
+                f.unlink(missing_ok=True)
+        stamp.parent.mkdir(exist_ok=True)
+        tmp = stamp.with_name(f"{STAMP}.{os.getpid()}")
+        tmp.write_text(digest)
+        os.replace(tmp, stamp)
+    except OSError:
+        return False
+    return True

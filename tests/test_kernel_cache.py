@@ -1,0 +1,59 @@
+"""The package drops numba's cached kernels when its sources change."""
+
+import os
+
+import pytest
+
+from navtuner_cli import _kernel_cache
+
+
+def _tree(tmp_path):
+    root = tmp_path / "pkg"
+    (root / "sub" / "__pycache__").mkdir(parents=True)
+    (root / "__pycache__").mkdir()
+    (root / "a.py").write_text("from numba import njit\n")
+    (root / "sub" / "b.py").write_text("x = 1\n")
+    return root
+
+
+def _cache_files(root):
+    files = [
+        root / "__pycache__" / "a.f-1.py311.nbi",
+        root / "sub" / "__pycache__" / "b.g-3.py311.1.nbc",
+    ]
+    for f in files:
+        f.write_bytes(b"cached")
+    return files
+
+
+def test_cached_kernels_are_removed_when_a_source_changes(tmp_path):
+    root = _tree(tmp_path)
+    files = _cache_files(root)
+    assert _kernel_cache.check(root)  # no stamp yet: whatever is cached is untrusted
+    assert not any(f.exists() for f in files)
+    files = _cache_files(root)
+    assert not _kernel_cache.check(root)  # unchanged sources: the cache stays
+    assert all(f.exists() for f in files)
+    b = root / "sub" / "b.py"
+    b.write_text("x = 2\n")
+    st = b.stat()
+    os.utime(b, ns=(st.st_atime_ns, st.st_mtime_ns + 1_000_000))
+    assert _kernel_cache.check(root)  # a callee's file changed: every cached kernel goes
+    assert not any(f.exists() for f in files)
+    other = root / "__pycache__" / "a.cpython-311.pyc"
+    other.write_bytes(b"bytecode")
+    (root / "c.py").write_text("y = 3\n")
+    assert _kernel_cache.check(root) and other.exists()  # only numba's files are removed
+
+
+def test_a_read_only_tree_is_left_alone(tmp_path):
+    root = _tree(tmp_path)
+    for d in (root / "__pycache__", root / "sub" / "__pycache__", root / "sub", root):
+        d.chmod(0o555)
+    try:
+        if os.access(root / "__pycache__", os.W_OK):
+            pytest.skip("permissions do not bind this user (root)")
+        assert not _kernel_cache.check(root)
+    finally:
+        for d in (root, root / "sub", root / "__pycache__", root / "sub" / "__pycache__"):
+            d.chmod(0o755)
