@@ -105,7 +105,7 @@ class PlannerSpec:
     turn_speed_floor: float = 0.2  # fraction of max_v allowed at the full turn rate
     footprint_padding: float = 0.02  # added to the robot radius in the feasibility check [m]
     footprint_model: str = "point"  # point | circular: where TEB's obstacle distances start
-    blocked_replan_range: float = -1.0  # a blockage this near on the path replans now [m]; -1: d_LA, 0: never
+    blocked_replan_range: float = 0.0  # a blockage this near on the path replans now [m]; -1: d_LA, 0: never
     recovery_after: float = 1.0  # infeasible this long: rotate in place [s]
     recovery_turn_rate: float = 0.75  # [rad/s]
     recovery_speed: float = 0.1  # forward escape speed from an obstacle behind [m/s]

@@ -18,7 +18,10 @@ turn_lookahead: 0.3
 turn_speed_floor: 0.2
 footprint_padding: 0.02
 footprint_model: point
-blocked_replan_range: -1.0
+# A newly sensed obstacle on the path replans at once only within this range [m];
+# -1: d_LA, 0: never (the default: as in the paper, a path that sensing shows
+# blocked waits for the periodic f_GP replan; see the README's Table I).
+blocked_replan_range: 0.0
 recovery_after: 1.0
 recovery_turn_rate: 0.75
 recovery_speed: 0.1

@@ -3,9 +3,12 @@
 It holds the current `Params` (the 7 tunable parameters) and accepts new ones
 while running: `set_params` is the dynamic-reconfiguration hook the tuners use.
 One `step` is one local planning cycle (5 Hz): update the maps from the scan,
-replan globally when due (every 1/f_GP s) or on an event (the local planner
-found nothing feasible, or a newly sensed obstacle blocks the current path),
-then ask the local planner for (v, w).
+replan globally when due (every 1/f_GP s) or on an event, then ask the local
+planner for (v, w). The events: the local planner found nothing feasible (the
+paper's dead end), and, only if `planner.blocked_replan_range` is not 0, a newly
+sensed obstacle blocking the current path within that range. The paper counts
+a path that sensing shows blocked among the needs that the periodic replan
+meets, not among the special events, so that event is off by default.
 """
 
 from __future__ import annotations

@@ -50,7 +50,12 @@ def _navigator(grid: Grid, goal=(3.5, 2.0), **params) -> Navigator:
 
 
 def test_only_a_blockage_within_the_look_ahead_triggers_an_immediate_replan():
-    nav = _navigator(_room(), goal=(3.8, 0.5), max_depth=1.0, planner_frequency=1 / 16)
+    import dataclasses
+
+    nav = Navigator(
+        _room(), (3.8, 0.5), dataclasses.replace(PlannerSpec(), blocked_replan_range=-1.0),
+        RobotSpec(), Params(max_depth=1.0, planner_frequency=1 / 16), range_max=5.5,
+    )  # fmt: skip
     pose = np.array([0.3, 0.5, 0.0])
     no_scan = np.full(3, 6.5), np.array([-0.1, 0.0, 0.1])
     assert nav.step(0.0, pose, np.zeros(2), *no_scan).replanned
@@ -92,13 +97,9 @@ def test_set_params_reaches_the_local_planner():
     assert nav.params == new and nav.local_planner.params == new
 
 
-def test_blocked_replan_range_zero_disables_the_event():
-    import dataclasses
-
-    nav = Navigator(
-        _room(), (3.8, 0.5), dataclasses.replace(PlannerSpec(), blocked_replan_range=0.0),
-        RobotSpec(), Params(max_depth=1.0, planner_frequency=1 / 16), range_max=5.5,
-    )  # fmt: skip
+def test_by_default_a_blockage_waits_for_the_periodic_replan():
+    nav = _navigator(_room(), goal=(3.8, 0.5), max_depth=1.0, planner_frequency=1 / 16)
+    assert nav.planner_spec.blocked_replan_range == 0.0
     pose, angles = np.array([0.3, 0.5, 0.0]), np.array([-0.1, 0.0, 0.1])
     assert nav.step(0.0, pose, np.zeros(2), np.full(3, 6.5), angles).replanned
     near = np.array([6.5, 0.6, 6.5])
