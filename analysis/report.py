@@ -145,9 +145,11 @@ def _table1(df):
         "Table I: sensitivity to the swept parameters",
         "Per obstacle spacing rho: dSR = SR(best value) - SR(worst value); dPL = mean path "
         "length over successes of the worst value minus the best value's. Best: highest SR, "
-        "ties by shorter mean path, then shorter mean time; worst: the mirror. The long table "
-        "adds the values, both SRs, the PL span (max - min of the per-value mean PL) and the "
-        "episode count.",
+        "ties by shorter mean path, then shorter mean time; worst: the mirror. p: chi-square "
+        "test that all values share one success rate (best minus worst of several noisy "
+        "rates is large even when the parameter does nothing). The long table adds the "
+        "values, both SRs, the PL span (max - min of the per-value mean PL) and the episode "
+        "count.",
         tables=[
             Table("table1_sensitivity", "Table I", tables.sensitivity_wide(sens), 2),
             Table("table1_sensitivity_long", "Table I (all columns)", sens, 3),

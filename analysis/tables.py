@@ -29,6 +29,10 @@ def sensitivity(df: pd.DataFrame, params=None) -> pd.DataFrame:
     successes of the worst value minus that of the best value (the paper's
     "the path length increases by 7.68 m"); PL span = max - min of the mean
     PL over all values at that rho, which never depends on the ranking.
+    p (equal SR) is the chi-square test of homogeneity of the success counts over
+    all values at that rho: best minus worst of several noisy rates is large even
+    when the parameter does nothing (with 50 runs per value and 10 values, about
+    20 points at SR 0.6), so p says whether the values differ beyond chance.
     """
     params = metrics.swept_parameters(df) if params is None else list(params)
     rows = []
@@ -40,6 +44,9 @@ def sensitivity(df: pd.DataFrame, params=None) -> pd.DataFrame:
         worst = metrics.rank_values(stats, worst=True).groupby("rho").head(1).set_index("rho")
         span = stats.groupby("rho")["path_length"].agg(lambda s: s.max() - s.min())
         n = stats.groupby("rho")["n"].sum()
+        p_equal = stats.groupby("rho").apply(
+            lambda s: homogeneity_p(s["successes"], s["n"]), include_groups=False
+        )
         for rho in sorted(best.index):
             b, w = best.loc[rho], worst.loc[rho]
             rows.append(
@@ -55,11 +62,25 @@ def sensitivity(df: pd.DataFrame, params=None) -> pd.DataFrame:
                     "pl_worst": w["path_length"],
                     "dPL (m)": w["path_length"] - b["path_length"],
                     "PL span (m)": span.loc[rho],
+                    "p (equal SR)": float(p_equal.loc[rho]),
                     "values": int((stats["rho"] == rho).sum()),
                     "n": int(n.loc[rho]),
                 }
             )
     return pd.DataFrame(rows)
+
+
+def homogeneity_p(successes, n) -> float:
+    """p-value of the chi-square test that every group has the same success rate
+    (successes[i] of n[i] runs); 1.0 when there is nothing to tell apart (one
+    group, or every run a success, or every run a failure)."""
+    from scipy.stats import chi2_contingency
+
+    k = np.asarray(successes, dtype=float)
+    m = np.asarray(n, dtype=float)
+    if len(m) < 2 or k.sum() == 0 or k.sum() == m.sum():
+        return 1.0
+    return float(chi2_contingency(np.stack([k, m - k], axis=1), correction=False)[1])
 
 
 def sensitivity_wide(long: pd.DataFrame) -> pd.DataFrame:
@@ -72,6 +93,7 @@ def sensitivity_wide(long: pd.DataFrame) -> pd.DataFrame:
         sym = P.SYMBOLS[name]
         cols[f"{sym} dSR (%)"] = part["dSR (%)"]
         cols[f"{sym} dPL (m)"] = part["dPL (m)"]
+        cols[f"{sym} p"] = part["p (equal SR)"]
     wide = pd.DataFrame(cols)
     wide.index.name = "spacing rho (m)"
     return wide.sort_index().reset_index()

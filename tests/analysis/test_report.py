@@ -79,7 +79,9 @@ def test_index_embeds_figures_numbers_and_metadata(full):
         assert f'<img src="{stem}.png"' in html
     # Table I row rho 0.75; fixed's mean SR over the scenes maze layout 0 (66.7 %),
     # maze layout 1 (50 %) and sector (58.3 %) is 58.3 %, its mean dSR (75 + 25) / 2
-    assert "| 0.75 | 50.00 | 18.00 | 25.00 | 4.00 |" in md
+    row = next(line for line in md.splitlines() if line.startswith("| 0.75 | 50.00 | 18.00 |"))
+    cells = [c.strip() for c in row.strip("|").split("|")]
+    assert cells[4:6] == ["25.00", "4.00"] and 0.0 < float(cells[3]) <= 1.0  # d_LA p between
     assert "| DV (egoTEB) | 3 | 58.3 | 50.0 |" in md
     assert "v0.1.0-test" in md and "seeds: 4" in md  # code version and config
     assert "RuntimeError: planner diverged" in md and "Error episodes: 1" in md

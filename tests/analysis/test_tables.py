@@ -32,9 +32,34 @@ def test_table1_by_hand(sweep_run, eval_run):
     assert r["dSR (%)"] == 0.0 and r["dPL (m)"] == 0.0
     wide = tables.sensitivity_wide(long)
     assert list(wide.columns) == [
-        "spacing rho (m)", "d_LA dSR (%)", "d_LA dPL (m)", "f_GP dSR (%)", "f_GP dPL (m)",
+        "spacing rho (m)", "d_LA dSR (%)", "d_LA dPL (m)", "d_LA p", "f_GP dSR (%)", "f_GP dPL (m)",
+        "f_GP p",
     ]  # fmt: skip
-    assert wide.iloc[0].tolist() == pytest.approx([0.75, 50.0, 18.0, 25.0, 4.0])
+    row = wide.iloc[0]
+    assert [
+        row[c]
+        for c in ("spacing rho (m)", "d_LA dSR (%)", "d_LA dPL (m)", "f_GP dSR (%)", "f_GP dPL (m)")
+    ] == (pytest.approx([0.75, 50.0, 18.0, 25.0, 4.0]))
+    assert row["d_LA p"] == pytest.approx(t.loc[("max_depth", 0.75), "p (equal SR)"])
+    assert t.loc[("planner_frequency", 1.5), "p (equal SR)"] <= 1.0
+
+
+def test_homogeneity_p_by_hand():
+    from scipy.stats import chi2
+
+    # 44, 56, 70, 70, 52 % of 50 runs: chi2 = sum (o - e)^2 / e over both outcomes
+    k = np.array([22, 28, 35, 35, 26])
+    n = np.full(5, 50)
+    e_s = k.sum() / n.sum() * n
+    e_f = n - e_s
+    stat = (((k - e_s) ** 2) / e_s).sum() + ((((n - k) - e_f) ** 2) / e_f).sum()
+    assert stat == pytest.approx(10.77, abs=0.01)
+    assert tables.homogeneity_p(k, n) == pytest.approx(chi2.sf(stat, 4))
+    assert tables.homogeneity_p(k, n) == pytest.approx(0.029, abs=0.001)
+    assert tables.homogeneity_p([27, 32, 30, 32, 29], n) > 0.8  # 54-64 %: no detectable effect
+    assert tables.homogeneity_p([5, 5], [5, 5]) == 1.0  # all successes: nothing to tell apart
+    assert tables.homogeneity_p([0, 0], [4, 6]) == 1.0
+    assert tables.homogeneity_p([3], [4]) == 1.0
 
 
 def test_table2_by_hand(eval_run, layout_run):
