@@ -15,8 +15,10 @@ travel need no query at all.
 
 from __future__ import annotations
 
+import ctypes
 import math
 import os
+import sys
 import tempfile
 
 import numpy as np
@@ -54,6 +56,31 @@ def _wrap(a: float) -> float:
     return a - math.pi
 
 
+_decref = ctypes.pythonapi.Py_DecRef
+_decref.argtypes = [ctypes.py_object]
+_decref.restype = None
+
+
+def _mesh_shape(p, verts: np.ndarray, idx: np.ndarray, cid: int) -> int:
+    """`createCollisionShape(GEOM_MESH)` of (V, 3) vertices and flat triangle indices.
+
+    pybullet 3.2.7 takes references to the vertex list, to each vertex row and to the
+    index list it is given and never releases them, so every world built leaked its
+    mesh as Python lists (about 1 MB per maze episode). The references the call
+    added are released here, counted per object, so a pybullet without the leak is
+    left alone. pybullet has copied the data by then and does not use the lists again.
+    """
+    vl = verts.tolist()
+    il = idx.tolist()
+    objs = [vl, il, *vl]
+    before = [sys.getrefcount(o) for o in objs]
+    shape = p.createCollisionShape(p.GEOM_MESH, vertices=vl, indices=il, physicsClientId=cid)
+    for o, b in zip(objs, before, strict=True):
+        for _ in range(sys.getrefcount(o) - b):
+            _decref(o)
+    return shape
+
+
 class Simulator:
     """Ground-truth simulation of the robot in a `World` (true map: walls - holes + obstacles)."""
 
@@ -85,9 +112,7 @@ class Simulator:
         verts, idx = world_mesh(self.rects, world.obstacles, WALL_HEIGHT, caps=False)
         self.clearance = ClearanceMap(self.rects, world.obstacles, world.bounds)
         if len(idx):
-            shape = p.createCollisionShape(
-                p.GEOM_MESH, vertices=verts.tolist(), indices=idx.tolist(), physicsClientId=cid
-            )
+            shape = _mesh_shape(p, verts, idx, cid)
             self._world_id = p.createMultiBody(0.0, shape, physicsClientId=cid)
             p.setCollisionFilterGroupMask(self._world_id, -1, _GROUP_WORLD, -1, physicsClientId=cid)
         else:
