@@ -185,14 +185,21 @@ def _boundary_points(lethal, x0, y0, res, px, py, yaw, radius):
 
 
 @njit(cache=True)
-def _static_from_lethal(lethal, x0, y0, res, px, py, yaw, radius, n_bins, k, max_range):
-    """The static layer (xy, r) of `set_static(_boundary_points(...))` in one call."""
-    pts = _boundary_points(lethal, x0, y0, res, px, py, yaw, radius)
+def _static_layer(pts, n_bins, k, max_range):
+    """The static layer (xy, r) of (M, 2) robot-frame points."""
     out_xy = np.zeros((n_bins, k, 2))
     out_r = np.full((n_bins, k), np.inf)
     out_cnt = np.zeros(n_bins, dtype=np.int64)
     _insert(pts[:, 0], pts[:, 1], n_bins, k, max_range, out_xy, out_r, out_cnt)
     return out_xy, out_r
+
+
+@njit(cache=True)
+def _static_from_lethal(lethal, x0, y0, res, px, py, yaw, radius, n_bins, k, max_range):
+    """The static layer (xy, r) of `set_static(_boundary_points(...))` in one call."""
+    return _static_layer(
+        _boundary_points(lethal, x0, y0, res, px, py, yaw, radius), n_bins, k, max_range
+    )
 
 
 @njit(cache=True)
@@ -288,11 +295,7 @@ class EgoCircle:
         costmap remembers) stay visible to the local planner outside the sensor's
         60 deg field of view. They are not stored, moved, nor part of `observation`."""
         pts = np.ascontiguousarray(points, dtype=float).reshape(-1, 2)
-        xy = np.zeros((self.n_bins, self.points_per_bin, 2))
-        r = np.full((self.n_bins, self.points_per_bin), np.inf)
-        cnt = np.zeros(self.n_bins, dtype=np.int64)
-        _insert(pts[:, 0], pts[:, 1], self.n_bins, self.points_per_bin, self.max_range, xy, r, cnt)
-        self._static = (xy, r)
+        self._static = _static_layer(pts, self.n_bins, self.points_per_bin, self.max_range)
 
     def set_static_from_lethal(
         self, lethal: np.ndarray, x0: float, y0: float, res: float,
