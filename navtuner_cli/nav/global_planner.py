@@ -171,14 +171,9 @@ class GlobalPlanner:
         search field (NavFn's navigation function); inf off the map or where no plan
         has reached yet. Consistent with the latest `plan` call."""
         xy = np.asarray(xy, dtype=float).reshape(-1, 2)
-        cm = self.costmap
         if self._field_version < 0:
             return np.full(len(xy), np.inf)
-        ny, nx = cm.cost.shape
-        origin = cm.grid.origin
-        return _s.field_at(
-            xy, self._field, float(origin[0]), float(origin[1]), float(cm.grid.resolution), nx, ny
-        )
+        return _s.field_at(xy, *self.field_lookup())
 
     def field_lookup(self):
         """The navigation function as `LocalPlanner.plan` reads it: (values (ny * nx,),
