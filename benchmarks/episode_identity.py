@@ -12,7 +12,7 @@
 Record before an optimisation, check after it. The cases cover maze clutter
 at three densities, the empty maze, office, campus, non-uniform density,
 non-default fixed parameters, the no-progress cut-off and the dynamic robot
-(37 episodes, 15-22 s on 2 cores).
+(37 episodes, 13-45 s on 2 cores, depending on the load).
 """
 
 from __future__ import annotations

@@ -65,6 +65,8 @@ from navtuner_cli.spec import PlannerSpec, RobotSpec
 GLOBAL_CLASS = 0
 
 _REASONS = {False: "lowest cost", True: "switch blocked"}
+_NO_PATH = np.zeros((0, 2))  # the path argument of a cycle without a global path
+_NO_FIELD = np.zeros(0)  # the field argument of a cycle without a navigation function
 
 
 class LocalResult:
@@ -239,7 +241,3 @@ class LocalPlanner:
         if outcome == _lc.INFEASIBLE:
             result.reason = f"infeasible: pose {hit} of the selected trajectory collides"
         return result
-
-
-_NO_PATH = np.zeros((0, 2))
-_NO_FIELD = np.zeros(0)
