@@ -26,13 +26,23 @@ def bench(
     console = Console(stderr=True)
     with Progress(console=console, transient=True, disable=as_json) as bar:
         task = bar.add_task("benchmark episodes", total=episodes + office)
-        out = run_bench(episodes, office, progress=lambda done, total: bar.update(task, completed=done))
+        out = run_bench(
+            episodes, office, progress=lambda done, total: bar.update(task, completed=done)
+        )
     if as_json:
         typer.echo(json.dumps(out))
         return
-    typer.echo(f"full-stack real-time factor : {out['rtf_full']:8.1f} x  ({out['episodes']} DV maze episodes, {out['outcomes']})")
+    typer.echo(
+        f"full-stack real-time factor : {out['rtf_full']:8.1f} x  ({out['episodes']} DV maze episodes, {out['outcomes']})"
+    )
     typer.echo(f"simulator floor             : {out['rtf_floor']:8.1f} x")
     typer.echo(f"full / floor                : {out['floor_ratio']:8.2f}")
+    typer.echo(
+        f"planners skipped            : {out['rtf_planners_free']:8.1f} x  (same paths; setup, sensing, maps, physics)"
+    )
+    typer.echo(
+        f"bound on full / floor       : {out['floor_ratio_bound']:8.2f}  (planners at zero cost)"
+    )
     typer.echo("episode wall time by component:")
     for k, v in out["breakdown"].items():
         typer.echo(f"  {k:<16} {100 * v:5.1f} %")

@@ -7,6 +7,11 @@
   (at least 6 s), so a change in the host's speed during the run affects both
   figures alike;
 - floor_ratio = rtf_full / rtf_floor;
+- rtf_planners_free: the same episodes again, with everything but the two planners:
+  setup, scans, costmap, egocircle and physics, driven by the commands each
+  episode recorded (so the robot takes the same path); floor_ratio_bound =
+  rtf_planners_free / rtf_floor is the most floor_ratio that any speed-up of the
+  global and local planners alone can reach;
 - a breakdown of episode wall time per component;
 - global replan time (median, p95) in the maze and the office.
 """
@@ -18,13 +23,16 @@ import time
 import numpy as np
 
 from navtuner_cli.config import load_spec
+from navtuner_cli.experiment.episode import EpisodeLoop, episode_reference, simulate
 from navtuner_cli.experiment.executors import limit_threads
+from navtuner_cli.nav.navigator import Navigator, NavStep
+from navtuner_cli.tuners.fixed import planner_params
+from navtuner_cli.worlds.build import world_from_spec
 
 
 def floor_run(spec, sim_seconds: float) -> tuple[float, float]:
     """(sim seconds, wall seconds) of the bare simulator loop on the spec's world."""
     from navtuner_cli.sim.simulator import Simulator
-    from navtuner_cli.worlds.build import world_from_spec
 
     world = world_from_spec(spec)
     sim = Simulator(world, spec.robot, spec.sensor)
@@ -48,6 +56,38 @@ def floor_run(spec, sim_seconds: float) -> tuple[float, float]:
     return simulated, wall
 
 
+class _ReplayNavigator(Navigator):
+    """The navigator's map work each cycle, then the next recorded command
+    instead of planning."""
+
+    commands = iter(())
+
+    def step(self, t, pose, velocity, ranges, angles) -> NavStep:
+        self.update_maps(np.asarray(pose, dtype=float), ranges, angles)
+        v, w = next(self.commands)
+        return NavStep(v, w, None, False, "")
+
+
+class _ReplayLoop(EpisodeLoop):
+    navigator_cls = _ReplayNavigator
+
+
+def planners_free_run(spec, commands) -> tuple[str, float, float]:
+    """(outcome, sim seconds, wall seconds) of the spec's episode with its recorded
+    (v, w) `commands` in place of the two planners; the setup is the episode's."""
+    wall0 = time.perf_counter()
+    world = world_from_spec(spec)
+    episode_reference(spec, world)
+    loop = _ReplayLoop(spec, world, planner_params(spec.planner))
+    loop.nav.commands = iter(commands)
+    try:
+        while (obs := loop.next_decision()) is not None:
+            loop.apply(obs.params, obs)
+    finally:
+        loop.close()
+    return loop.outcome, loop.time, time.perf_counter() - wall0
+
+
 def run_bench(episodes: int = 10, office_episodes: int = 2, progress=None) -> dict:
     from navtuner_cli.experiment.episode import run_episode
 
@@ -56,19 +96,27 @@ def run_bench(episodes: int = 10, office_episodes: int = 2, progress=None) -> di
     # Warm up JIT-compiled kernels so compile time is not billed to the first episode.
     run_episode(load_spec([*base, "seed=9999", "episode.timeout=2"]))
 
-    sim_time = wall = floor_sim = floor_wall = 0.0
+    sim_time = wall = floor_sim = floor_wall = free_wall = 0.0
     timing: dict[str, float] = {}
     replans_maze: list[float] = []
     outcomes: dict[str, int] = {}
     for seed in range(episodes):
         spec = load_spec([*base, f"seed={seed}"])
-        r = run_episode(spec)
+        run = simulate(spec)
+        r = run.result
         sim_time += r.time
         wall += r.wall_time
         outcomes[r.outcome] = outcomes.get(r.outcome, 0) + 1
         replans_maze += r.extra["replan_ms"]
         for k, v in r.extra["timing"].items():
             timing[k] = timing.get(k, 0.0) + v
+        outcome, free_sim, fw = planners_free_run(spec, run.commands)
+        if (outcome, free_sim) != (r.outcome, r.time):
+            raise RuntimeError(
+                f"seed {seed}: replaying the episode's commands ended in {outcome} at "
+                f"{free_sim} s, the episode in {r.outcome} at {r.time} s"
+            )
+        free_wall += fw
         fs, fw = floor_run(spec, sim_seconds=max(6.0, r.time / 4))
         floor_sim += fs
         floor_wall += fw
@@ -99,6 +147,8 @@ def run_bench(episodes: int = 10, office_episodes: int = 2, progress=None) -> di
         "rtf_full": rtf_full,
         "rtf_floor": floor,
         "floor_ratio": rtf_full / floor,
+        "rtf_planners_free": sim_time / free_wall,
+        "floor_ratio_bound": sim_time / free_wall / floor,
         "breakdown": breakdown,
         "replan_ms_median_maze": float(np.median(replans_maze)),
         "replan_ms_p95_maze": float(np.percentile(replans_maze, 95)),

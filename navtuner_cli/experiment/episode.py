@@ -52,6 +52,7 @@ class EpisodeRun:
     snapshots: list[Snapshot] = field(default_factory=list)
     samples: list[dict] = field(default_factory=list)  # tuner observations, if recorded
     final_pose: np.ndarray | None = None  # x, y [m], yaw [rad] where the episode ended
+    commands: list = field(default_factory=list)  # (v, w) of every local cycle, in order
 
 
 def run_episode(spec: EpisodeSpec, tuner: Tuner | None = None) -> EpisodeResult:
@@ -106,6 +107,8 @@ class EpisodeLoop:
     holds the previous cycle's scan and the new parameters act on this cycle.
     """
 
+    navigator_cls = Navigator
+
     def __init__(self, spec: EpisodeSpec, world, params, snapshot_times=(), record_samples=False):
         from navtuner_cli.sim.simulator import Simulator
 
@@ -125,7 +128,7 @@ class EpisodeLoop:
         try:
             self.sim.reset()
             known_grid = world.occupancy(spec.world.resolution, obstacles=False)
-            self.nav = Navigator(
+            self.nav = self.navigator_cls(
                 known_grid, world.goal, spec.planner, spec.robot, params, spec.sensor.range_max
             )
         except BaseException:
@@ -136,6 +139,7 @@ class EpisodeLoop:
         self.path = [[0.0, float(sim.pose[0]), float(sim.pose[1])]]
         self.snapshots: list[Snapshot] = []
         self.samples: list[dict] = []
+        self.commands: list[tuple[float, float]] = []
         self._pending_snaps = sorted(snapshot_times)
         self.timing = {"sensing": 0.0, "physics": 0.0, "tuner": 0.0}
         self.length = 0.0
@@ -189,6 +193,7 @@ class EpisodeLoop:
             self._pending_snaps.pop(0)
             self.snapshots.append(_snapshot(t, sim.pose, step, nav))
 
+        self.commands.append((step.v, step.w))
         p0 = time.perf_counter()
         ended, steps = sim.drive(step.v, step.w, self.sub_steps, self.goal, self.tol)
         length = self.length
@@ -263,8 +268,9 @@ class EpisodeLoop:
             extra={"timing": timings, "replan_ms": [1e3 * d for d in nav.timers.replans]},
         )
         return EpisodeRun(
-            result, world, ref_path, self.snapshots, self.samples, final_pose=self._final_pose
-        )
+            result, world, ref_path, self.snapshots, self.samples,
+            final_pose=self._final_pose, commands=self.commands,
+        )  # fmt: skip
 
 
 def _snapshot(t, pose, step, nav) -> Snapshot:

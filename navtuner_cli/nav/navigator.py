@@ -88,17 +88,31 @@ class Navigator:
     def path(self) -> np.ndarray | None:
         return None if self.plan is None else self.plan.path
 
-    def step(self, t: float, pose, velocity, ranges, angles) -> NavStep:
-        pose = np.asarray(pose, dtype=float)
-        self._pose = pose
+    def update_maps(self, pose: np.ndarray, ranges, angles) -> bool:
+        """The cycle's map work, before either planner runs: the costmap and the
+        egocircle from the scan, then the egocircle's static layer from the
+        costmap's lethal cells (when `static_in_egocircle`). True if the costmap
+        changed."""
         tm = self.timers.total
         c0 = time.perf_counter()
         changed = self.costmap.update(pose, ranges, angles, self.range_max)
         c1 = time.perf_counter()
         self.egocircle.update(pose, ranges, angles, self.range_max)
-        c2 = time.perf_counter()
+        if self.planner_spec.static_in_egocircle:
+            cm = self.costmap
+            self.egocircle.set_static_from_lethal(
+                cm.lethal, cm.grid.origin[0], cm.grid.origin[1], cm.resolution,
+                float(pose[0]), float(pose[1]), float(pose[2]), float(self.params.max_depth),
+            )  # fmt: skip
         tm["costmap"] += c1 - c0
-        tm["egocircle"] += c2 - c1
+        tm["egocircle"] += time.perf_counter() - c1
+        return changed
+
+    def step(self, t: float, pose, velocity, ranges, angles) -> NavStep:
+        pose = np.asarray(pose, dtype=float)
+        self._pose = pose
+        tm = self.timers.total
+        changed = self.update_maps(pose, ranges, angles)
 
         reason = self._replan_reason(t, changed)
         if reason:
@@ -114,12 +128,6 @@ class Navigator:
                 reason = "no_path"
 
         l0 = time.perf_counter()
-        if self.planner_spec.static_in_egocircle:
-            cm = self.costmap
-            self.egocircle.set_static_from_lethal(
-                cm.lethal, cm.grid.origin[0], cm.grid.origin[1], cm.resolution,
-                float(pose[0]), float(pose[1]), float(pose[2]), float(self.params.max_depth),
-            )  # fmt: skip
         local = self.local_planner.plan(
             t, pose, velocity, self.egocircle, self.path, self.goal,
             field=self.global_planner.field_lookup() if self.plan is not None else None,

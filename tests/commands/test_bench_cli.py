@@ -22,6 +22,8 @@ def test_json_has_the_documented_figures(bench):
         "rtf_full",
         "rtf_floor",
         "floor_ratio",
+        "rtf_planners_free",
+        "floor_ratio_bound",
         "replan_ms_median_maze",
         "replan_ms_median_office",
     ):
@@ -32,7 +34,25 @@ def test_json_has_the_documented_figures(bench):
 def test_figures_agree_with_each_other(bench):
     assert bench["floor_ratio"] == pytest.approx(bench["rtf_full"] / bench["rtf_floor"])
     assert bench["rtf_full"] == pytest.approx(bench["sim_seconds"] / bench["wall_seconds"])
+    assert bench["floor_ratio_bound"] == pytest.approx(
+        bench["rtf_planners_free"] / bench["rtf_floor"]
+    )
     assert bench["replan_ms_p95_maze"] >= bench["replan_ms_median_maze"]
     parts = bench["breakdown"]
     assert {"sensing", "egocircle", "global_planner", "local_planner", "other"} <= set(parts)
     assert sum(parts.values()) == pytest.approx(1.0) and min(parts.values()) >= 0
+
+
+def test_replaying_the_recorded_commands_drives_the_same_episode():
+    from navtuner_cli.config import load_spec
+    from navtuner_cli.experiment.bench import planners_free_run
+    from navtuner_cli.experiment.episode import simulate
+
+    spec = load_spec(["world=maze", "obstacles.fraction=1.0", "seed=3", "episode.timeout=12"])
+    run = simulate(spec)
+    assert len(run.commands) == len(run.result.path) - 1  # one command per local cycle
+    outcome, sim_time, wall = planners_free_run(spec, run.commands)
+    assert (outcome, sim_time) == (run.result.outcome, run.result.time) and wall > 0
+    # Other commands drive another episode: standing still cannot reach the goal.
+    outcome, sim_time, _ = planners_free_run(spec, [(0.0, 0.0)] * len(run.commands))
+    assert outcome == "timeout"
