@@ -13,7 +13,14 @@ def register(app: typer.Typer) -> None:
 
 
 def bench(
-    episodes: Annotated[int, typer.Option(help="DV maze episodes (200 obstacles) to time.")] = 10,
+    overrides: Annotated[
+        list[str] | None,
+        typer.Argument(help="Hydra overrides for every bench episode, e.g. robot=dynamic"),
+    ] = None,
+    episodes: Annotated[
+        int,
+        typer.Option(help="Maze episodes (200 obstacles, rho 1.0; DV unless overridden) to time."),
+    ] = 10,
     office: Annotated[int, typer.Option(help="Office episodes for global replan timing.")] = 2,
     as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
 ) -> None:
@@ -27,13 +34,17 @@ def bench(
     with Progress(console=console, transient=True, disable=as_json) as bar:
         task = bar.add_task("benchmark episodes", total=episodes + office)
         out = run_bench(
-            episodes, office, progress=lambda done, total: bar.update(task, completed=done)
+            episodes,
+            office,
+            progress=lambda done, total: bar.update(task, completed=done),
+            overrides=tuple(overrides or ()),
         )
     if as_json:
         typer.echo(json.dumps(out))
         return
+    with_ = f" with {' '.join(out['overrides'])}" if out["overrides"] else ""
     typer.echo(
-        f"full-stack real-time factor : {out['rtf_full']:8.1f} x  ({out['episodes']} DV maze episodes, {out['outcomes']})"
+        f"full-stack real-time factor : {out['rtf_full']:8.1f} x  ({out['episodes']} maze episodes{with_}, {out['outcomes']})"
     )
     typer.echo(f"simulator floor             : {out['rtf_floor']:8.1f} x")
     typer.echo(f"full / floor                : {out['floor_ratio']:8.2f}")

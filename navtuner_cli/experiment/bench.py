@@ -14,6 +14,10 @@
   global and local planners alone can reach;
 - a breakdown of episode wall time per component;
 - global replan time (median, p95) in the maze and the office.
+
+Overrides (Hydra strings, as in every command) apply to every bench episode
+after its defining ones, e.g. `robot=dynamic` or `tuner=fixed
+tuner.params.max_depth=1.5`.
 """
 
 from __future__ import annotations
@@ -22,11 +26,11 @@ import time
 
 import numpy as np
 
-from navtuner_cli.config import load_spec
+from navtuner_cli.config import compose, episode_spec, runs_dir, with_tuner_files
 from navtuner_cli.experiment.episode import EpisodeLoop, episode_reference, simulate
 from navtuner_cli.experiment.executors import limit_threads
 from navtuner_cli.nav.navigator import Navigator, NavStep
-from navtuner_cli.tuners.fixed import planner_params
+from navtuner_cli.params import Params
 from navtuner_cli.worlds.build import world_from_spec
 
 
@@ -72,36 +76,50 @@ class _ReplayLoop(EpisodeLoop):
     navigator_cls = _ReplayNavigator
 
 
-def planners_free_run(spec, commands) -> tuple[str, float, float]:
+def planners_free_run(spec, commands, param_trace) -> tuple[str, float, float]:
     """(outcome, sim seconds, wall seconds) of the spec's episode with its recorded
-    (v, w) `commands` in place of the two planners; the setup is the episode's."""
+    (v, w) `commands` in place of the two planners and its recorded `param_trace`
+    (`EpisodeResult.param_trace`) in place of the tuner; the setup is the episode's."""
+
+    def params(i: int) -> Params:
+        return Params(**{k: v for k, v in param_trace[i].items() if k != "t"})
+
     wall0 = time.perf_counter()
     world = world_from_spec(spec)
     episode_reference(spec, world)
-    loop = _ReplayLoop(spec, world, planner_params(spec.planner))
+    loop = _ReplayLoop(spec, world, params(0))
     loop.nav.commands = iter(commands)
+    decision = 0
     try:
         while (obs := loop.next_decision()) is not None:
-            loop.apply(obs.params, obs)
+            decision += 1
+            loop.apply(params(decision), obs)
     finally:
         loop.close()
     return loop.outcome, loop.time, time.perf_counter() - wall0
 
 
-def run_bench(episodes: int = 10, office_episodes: int = 2, progress=None) -> dict:
+def _spec(overrides: list[str]):
+    cfg = compose(overrides)
+    return with_tuner_files(episode_spec(cfg), runs_dir(cfg))
+
+
+def run_bench(
+    episodes: int = 10, office_episodes: int = 2, progress=None, overrides: tuple[str, ...] = ()
+) -> dict:
     from navtuner_cli.experiment.episode import run_episode
 
     limit_threads()  # one core, as the figures are quoted
-    base = ["world=maze", "obstacles.fraction=1.0", "obstacles.rho=1.0"]
+    base = ["world=maze", "obstacles.fraction=1.0", "obstacles.rho=1.0", *overrides]
     # Warm up JIT-compiled kernels so compile time is not billed to the first episode.
-    run_episode(load_spec([*base, "seed=9999", "episode.timeout=2"]))
+    run_episode(_spec([*base, "seed=9999", "episode.timeout=2"]))
 
     sim_time = wall = floor_sim = floor_wall = free_wall = 0.0
     timing: dict[str, float] = {}
     replans_maze: list[float] = []
     outcomes: dict[str, int] = {}
     for seed in range(episodes):
-        spec = load_spec([*base, f"seed={seed}"])
+        spec = _spec([*base, f"seed={seed}"])
         run = simulate(spec)
         r = run.result
         sim_time += r.time
@@ -110,7 +128,7 @@ def run_bench(episodes: int = 10, office_episodes: int = 2, progress=None) -> di
         replans_maze += r.extra["replan_ms"]
         for k, v in r.extra["timing"].items():
             timing[k] = timing.get(k, 0.0) + v
-        outcome, free_sim, fw = planners_free_run(spec, run.commands)
+        outcome, free_sim, fw = planners_free_run(spec, run.commands, r.param_trace)
         if (outcome, free_sim) != (r.outcome, r.time):
             raise RuntimeError(
                 f"seed {seed}: replaying the episode's commands ended in {outcome} at "
@@ -127,8 +145,9 @@ def run_bench(episodes: int = 10, office_episodes: int = 2, progress=None) -> di
     replans_office: list[float] = []
     for seed in range(office_episodes):
         r = run_episode(
-            load_spec(
-                ["world=office", "obstacles.fraction=0.5", f"seed={seed}", "episode.timeout=60"]
+            _spec(
+                ["world=office", "obstacles.fraction=0.5", "episode.timeout=60", *overrides]
+                + [f"seed={seed}"]
             )
         )
         replans_office += r.extra["replan_ms"]
@@ -141,6 +160,7 @@ def run_bench(episodes: int = 10, office_episodes: int = 2, progress=None) -> di
     breakdown["other"] = max(0.0, 1.0 - sum(breakdown.values()))
     return {
         "episodes": episodes,
+        "overrides": list(overrides),
         "outcomes": outcomes,
         "sim_seconds": sim_time,
         "wall_seconds": wall,

@@ -12,7 +12,9 @@ runner = CliRunner()
 
 @pytest.fixture(scope="module")
 def bench():
-    r = runner.invoke(app, ["bench", "--episodes", "2", "--office", "1", "--json"])
+    r = runner.invoke(
+        app, ["bench", "planner.max_depth=2.5", "--episodes", "2", "--office", "1", "--json"]
+    )
     assert r.exit_code == 0, r.output
     return json.loads(r.stdout)
 
@@ -29,6 +31,7 @@ def test_json_has_the_documented_figures(bench):
     ):
         assert bench[key] > 0
     assert bench["episodes"] == 2 and sum(bench["outcomes"].values()) == 2
+    assert bench["overrides"] == ["planner.max_depth=2.5"]
 
 
 def test_figures_agree_with_each_other(bench):
@@ -51,8 +54,14 @@ def test_replaying_the_recorded_commands_drives_the_same_episode():
     spec = load_spec(["world=maze", "obstacles.fraction=1.0", "seed=3", "episode.timeout=12"])
     run = simulate(spec)
     assert len(run.commands) == len(run.result.path) - 1  # one command per local cycle
-    outcome, sim_time, wall = planners_free_run(spec, run.commands)
+    outcome, sim_time, wall = planners_free_run(spec, run.commands, run.result.param_trace)
     assert (outcome, sim_time) == (run.result.outcome, run.result.time) and wall > 0
     # Other commands drive another episode: standing still cannot reach the goal.
-    outcome, sim_time, _ = planners_free_run(spec, [(0.0, 0.0)] * len(run.commands))
+    stand = [(0.0, 0.0)] * len(run.commands)
+    outcome, sim_time, _ = planners_free_run(spec, stand, run.result.param_trace)
     assert outcome == "timeout"
+
+
+def test_a_bad_override_is_one_line_and_exit_2():
+    r = runner.invoke(app, ["bench", "robot=nosuchrobot", "--episodes", "1", "--office", "0"])
+    assert r.exit_code == 2 and len(r.output.strip().splitlines()) == 1, r.output
