@@ -159,6 +159,13 @@ def load_spec(overrides: list[str] | tuple[str, ...] = ()) -> EpisodeSpec:
     return episode_spec(compose(overrides))
 
 
+def load_runnable_spec(overrides: list[str] | tuple[str, ...] = ()) -> EpisodeSpec:
+    """`load_spec` with the tuner's files resolved under the config's runs folder
+    (`with_tuner_files`): the spec of an episode about to run here."""
+    cfg = compose(overrides)
+    return with_tuner_files(episode_spec(cfg), runs_dir(cfg))
+
+
 def with_tuner_files(spec: EpisodeSpec, runs: Path | str) -> EpisodeSpec:
     """`spec` with the files its tuner reads (trained model, best values) as absolute
     paths, the newest under `runs` where the config leaves them empty: episodes then

@@ -30,11 +30,10 @@ def run(
     ] = None,
 ) -> None:
     """Run one episode and print its outcome."""
-    from navtuner_cli.config import compose, episode_spec, runs_dir, with_tuner_files
+    from navtuner_cli.config import load_runnable_spec
     from navtuner_cli.experiment.episode import simulate
 
-    cfg = compose(overrides or [])
-    spec = with_tuner_files(episode_spec(cfg), runs_dir(cfg))
+    spec = load_runnable_spec(overrides or [])
     if plot is not None:
         _check_writable(plot)
     episode = simulate(spec, snapshot_times=SNAPSHOT_TIMES if plot is not None else ())

@@ -26,8 +26,8 @@ import time
 
 import numpy as np
 
-from navtuner_cli.config import compose, episode_spec, runs_dir, with_tuner_files
-from navtuner_cli.experiment.episode import EpisodeLoop, episode_reference, simulate
+from navtuner_cli.config import load_runnable_spec
+from navtuner_cli.experiment.episode import EpisodeLoop, episode_reference, run_episode, simulate
 from navtuner_cli.experiment.executors import limit_threads
 from navtuner_cli.nav.navigator import Navigator, NavStep
 from navtuner_cli.params import Params
@@ -99,27 +99,20 @@ def planners_free_run(spec, commands, param_trace) -> tuple[str, float, float]:
     return loop.outcome, loop.time, time.perf_counter() - wall0
 
 
-def _spec(overrides: list[str]):
-    cfg = compose(overrides)
-    return with_tuner_files(episode_spec(cfg), runs_dir(cfg))
-
-
 def run_bench(
     episodes: int = 10, office_episodes: int = 2, progress=None, overrides: tuple[str, ...] = ()
 ) -> dict:
-    from navtuner_cli.experiment.episode import run_episode
-
     limit_threads()  # one core, as the figures are quoted
     base = ["world=maze", "obstacles.fraction=1.0", "obstacles.rho=1.0", *overrides]
     # Warm up JIT-compiled kernels so compile time is not billed to the first episode.
-    run_episode(_spec([*base, "seed=9999", "episode.timeout=2"]))
+    run_episode(load_runnable_spec([*base, "seed=9999", "episode.timeout=2"]))
 
     sim_time = wall = floor_sim = floor_wall = free_wall = 0.0
     timing: dict[str, float] = {}
     replans_maze: list[float] = []
     outcomes: dict[str, int] = {}
     for seed in range(episodes):
-        spec = _spec([*base, f"seed={seed}"])
+        spec = load_runnable_spec([*base, f"seed={seed}"])
         run = simulate(spec)
         r = run.result
         sim_time += r.time
@@ -145,7 +138,7 @@ def run_bench(
     replans_office: list[float] = []
     for seed in range(office_episodes):
         r = run_episode(
-            _spec(
+            load_runnable_spec(
                 ["world=office", "obstacles.fraction=0.5", "episode.timeout=60", *overrides]
                 + [f"seed={seed}"]
             )

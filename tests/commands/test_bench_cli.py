@@ -63,5 +63,5 @@ def test_replaying_the_recorded_commands_drives_the_same_episode():
 
 
 def test_a_bad_override_is_one_line_and_exit_2():
-    r = runner.invoke(app, ["bench", "robot=nosuchrobot", "--episodes", "1", "--office", "0"])
+    r = runner.invoke(app, ["bench", "robot=nosuchrobot", "--episodes", "1", "--office", "1"])
     assert r.exit_code == 2 and len(r.output.strip().splitlines()) == 1, r.output
