@@ -27,6 +27,7 @@ import time
 import numpy as np
 
 from navtuner_cli.config import load_runnable_spec
+from navtuner_cli.errors import NavTunerError
 from navtuner_cli.experiment.episode import EpisodeLoop, episode_reference, run_episode, simulate
 from navtuner_cli.experiment.executors import limit_threads
 from navtuner_cli.nav.navigator import Navigator, NavStep
@@ -102,6 +103,11 @@ def planners_free_run(spec, commands, param_trace) -> tuple[str, float, float]:
 def run_bench(
     episodes: int = 10, office_episodes: int = 2, progress=None, overrides: tuple[str, ...] = ()
 ) -> dict:
+    if episodes < 1 or office_episodes < 1:
+        raise NavTunerError(
+            f"bench needs at least one maze and one office episode, got --episodes {episodes} "
+            f"--office {office_episodes}"
+        )
     limit_threads()  # one core, as the figures are quoted
     base = ["world=maze", "obstacles.fraction=1.0", "obstacles.rho=1.0", *overrides]
     # Warm up JIT-compiled kernels so compile time is not billed to the first episode.

@@ -62,6 +62,14 @@ def test_replaying_the_recorded_commands_drives_the_same_episode():
     assert outcome == "timeout"
 
 
-def test_a_bad_override_is_one_line_and_exit_2():
-    r = runner.invoke(app, ["bench", "robot=nosuchrobot", "--episodes", "1", "--office", "1"])
+@pytest.mark.parametrize(
+    "args",
+    [
+        ["robot=nosuchrobot", "--episodes", "1", "--office", "1"],
+        ["--office", "0"],
+        ["--episodes", "0"],
+    ],
+)
+def test_bad_input_is_one_line_and_exit_2(args):
+    r = runner.invoke(app, ["bench", *args])
     assert r.exit_code == 2 and len(r.output.strip().splitlines()) == 1, r.output
