@@ -19,7 +19,7 @@ import pandas as pd
 from analysis import bestvalues, metrics, style, tables
 from navtuner_cli import params as P
 
-NAVTUNER_SYSTEMS = ("fixed", "dqn_2d_scratch", "dqn_2d_warm", "dqn_7d")
+NAVTUNER_SYSTEMS = ("fixed", "dqn_2d_scratch", "dqn_2d_warm", "dqn_2d_long", "dqn_7d")
 
 
 def _new_figure(width: float, height: float):
@@ -430,6 +430,41 @@ def paired_forest(t: pd.DataFrame):
         ]
         ax.set_yticks(y, labels, fontsize=6)
         ax.set_xlabel("SR(tuner) - SR(DV) [points], 95 % paired interval")
+    return fig
+
+
+def headline(t: pd.DataFrame):
+    """Mean SR and mean dSR over worlds per system, ours (bars, 95 % bootstrap
+    intervals) beside the paper's (hatched bars where the paper states them)."""
+    if t is None or t.empty:
+        raise ValueError("no headline rows")
+    with _rc():
+        fig = _new_figure(style.PANEL_WIDTH * 1.6, style.PANEL_HEIGHT)
+        axes = fig.subplots(1, 2)
+        x = np.arange(len(t))
+        for ax, col, title in ((axes[0], "SR", "mean SR over worlds (%)"),
+                               (axes[1], "dSR", "mean dSR over worlds (%)")):  # fmt: skip
+            ours = t[f"{col} (%)"].to_numpy(float)
+            err = np.vstack(
+                [ours - t[f"{col} lo"].to_numpy(float), t[f"{col} hi"].to_numpy(float) - ours]
+            )
+            colors = [style.tuner_color(n) for n in t["tuner"]]
+            ax.bar(x - 0.2, ours, 0.38, color=colors, yerr=err, capsize=2, label="this study")
+            paper = pd.to_numeric(t[f"paper {col} (%)"], errors="coerce").to_numpy(float)
+            ok = np.isfinite(paper)
+            ax.bar(x[ok] + 0.2, paper[ok], 0.38, color="none", edgecolor=np.array(colors)[ok],
+                   hatch="///", label="paper")  # fmt: skip
+            for xi, v in zip(x - 0.2, ours, strict=True):
+                ax.annotate(f"{v:.1f}", (xi, v), xytext=(0, 2), textcoords="offset points",
+                            ha="center", fontsize=6)  # fmt: skip
+            for xi, v in zip(x[ok] + 0.2, paper[ok], strict=True):
+                ax.annotate(f"{v:.1f}", (xi, v), xytext=(0, 2), textcoords="offset points",
+                            ha="center", fontsize=6)  # fmt: skip
+            ax.set_xticks(
+                x, [s.replace(" NavTuner", "\nNavTuner") for s in t["system"]], fontsize=7
+            )
+            ax.set_title(title, fontsize=8)
+        axes[1].legend(fontsize=6, loc="upper right")
     return fig
 
 

@@ -18,7 +18,17 @@ from pathlib import Path
 
 import pandas as pd
 
-from analysis import bestvalues, difficulty, figures, loading, metrics, paired, style, tables
+from analysis import (
+    bestvalues,
+    difficulty,
+    figures,
+    headline,
+    loading,
+    metrics,
+    paired,
+    style,
+    tables,
+)
 from navtuner_cli.errors import NavTunerError
 
 FORMATS = ("png", "pdf", "svg")
@@ -97,6 +107,7 @@ def build(
         rep.files += [out / f"{t.name}.csv", out / f"{t.name}.md"]
 
     sections: list[tuple[str, Callable[[], tuple[Item, Callable | None]]]] = [
+        ("Headline", lambda: _headline(ev)),
         ("Table I", lambda: _table1(df)),
         ("Table II", lambda: _table2(ev)),
         ("Fig. 4", lambda: _fig4(df, run_dirs, rep.notes)),
@@ -165,12 +176,41 @@ def _table1(df):
     return item, None
 
 
+def _digits(frame: pd.DataFrame, default: int, some: dict) -> dict:
+    return {**dict.fromkeys(frame.columns, default), **some}
+
+
+def _headline(ev):
+    t = headline.headline(ev) if len(ev) else None
+    if t is None:  # no DV and NavTuner on shared problems: not a study run
+        return None, None
+    item = Item(
+        "headline",
+        "Headline: egoTEB vs the 2D and 7D NavTuner, beside the paper",
+        f"Mean over the {int(t['scenes'].iloc[0])} scenes (worlds, the maze per wall layout) of "
+        "each system's mean SR over the obstacle levels, and of its dSR (max - min SR over the "
+        "levels), in %. lo / hi: 95 % paired bootstrap intervals (seeds resampled within each "
+        "cell, every system on the same problems). SR - DV and dSR - DV: the differences from "
+        "egoTEB with their bootstrap intervals; p McNemar: exact test on all pooled pairs; "
+        "p dSR: two-sided bootstrap. Paper: SR 85.2 -> 96.3 %, dSR 19.5 -> 3.5 % (7D), dSR 6 % "
+        f"(2D). The 2D NavTuner here is {t['tuner'].iloc[1] if len(t) > 1 else '-'}.",
+        figure="headline",
+        tables=[
+            Table(
+                "headline", "Headline", t, _digits(t, 1, {"p McNemar": 3, "p dSR (bootstrap)": 3})
+            )
+        ],
+    )
+    return item, lambda: figures.headline(t)
+
+
 def _table2(ev):
     lay = tables.layout_success(ev) if len(ev) else None
     if lay is None:
         raise ValueError("needs maze runs on layout 0 and on another layout at a common level")
     wide, long = lay
     shown = wide.rename(columns=lambda t: style.tuner_style(t).short).reset_index()
+    pairs = headline.table2_paired(ev, fraction=wide.attrs["fraction"])
     item = Item(
         "table2",
         "Table II: maze success rate (%), same vs different wall layout",
@@ -180,6 +220,18 @@ def _table2(ev):
         tables=[
             Table("table2_layouts", "Table II", shown, 1),
             Table("table2_layouts_long", "Table II (counts)", tables.display(long), 3),
+            *(
+                [
+                    Table(
+                        "table2_paired",
+                        "Table II with intervals and paired tests vs DV",
+                        tables.display(pairs),
+                        _digits(pairs, 1, {"p McNemar": 3}),
+                    )
+                ]
+                if pairs is not None
+                else []
+            ),
         ],
     )
     return item, None
@@ -324,6 +376,8 @@ def _headroom(df):
         tables=[Table("headroom", "Headroom", shown, 1)],
     )
     return item, None
+
+
 def _difficulty(ev):
     _require_eval(ev)
     means = difficulty.means_table(ev)
@@ -343,11 +397,15 @@ def _difficulty(ev):
         figure="difficulty_success",
         tables=[
             Table(
-                "difficulty_means", "Difficulty means per world and level", means,
+                "difficulty_means",
+                "Difficulty means per world and level",
+                means,
                 {"worlds": 0, "level": 2, "placed": 1},
             ),
             Table(
-                "difficulty_correlation", "Success vs difficulty", corr,
+                "difficulty_correlation",
+                "Success vs difficulty",
+                corr,
                 {"n": 0, "SR (%)": 1, "r_pb": 3},
             ),
         ],
@@ -356,9 +414,10 @@ def _difficulty(ev):
 
 
 def _training(run_dirs, notes):
-    paths = loading.find_files(run_dirs, "train_log.csv")
+    # Supervised trainings write train_log.csv too (per epoch): not DQN logs.
+    paths = [p for p in loading.find_files(run_dirs, "train_log.csv") if not _is_epoch_log(p)]
     if not paths:
-        raise ValueError("no train_log.csv under the run directories")
+        raise ValueError("no DQN train_log.csv under the run directories")
     logs: dict[str, pd.DataFrame] = {}
     for p in paths:
         try:
@@ -395,6 +454,15 @@ def _training(run_dirs, notes):
         tables=[Table("dqn_training", "Training summary", last, 2)],
     )
     return item, lambda: figures.training(logs)
+
+
+def _is_epoch_log(path: Path) -> bool:
+    """A supervised training's log (its first column is `epoch`)."""
+    try:
+        with open(path) as fh:
+            return fh.readline().split(",", 1)[0].strip() == "epoch"
+    except (OSError, UnicodeDecodeError):
+        return False
 
 
 def _greedy(run_dirs, notes):
@@ -439,6 +507,8 @@ def _greedy(run_dirs, notes):
         tables=[Table("greedy_curves", "Greedy learning curves", pd.DataFrame(rows), 1)],
     )
     return item, lambda: figures.greedy_curves(curves)
+
+
 def _static_search(df, run_dirs, notes):
     from analysis import static
     from navtuner_cli import staticbest

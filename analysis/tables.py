@@ -102,16 +102,11 @@ def sensitivity_wide(long: pd.DataFrame) -> pd.DataFrame:
 # --- Table II ---------------------------------------------------------------------------------
 
 
-def layout_success(ev: pd.DataFrame, world: str = "maze", fraction: float | None = None):
-    """Table II: SR (%) per tuner on layout 0 ("same") vs other layouts ("different").
-
-    `ev` is `metrics.evaluation_rows(df)`. The obstacle level is `fraction`, or
-    the highest level run on both layouts (the paper: 200 obstacles, the
-    maximum). Returns (wide table indexed same/different with one column per
-    tuner, long table with n and successes), or None when the data has no
-    runs of `world` on both layout groups.
-    """
-    d = ev[ev["world"] == world]
+def wall_groups(ev: pd.DataFrame, world: str = "maze", fraction: float | None = None):
+    """The episodes of `world` at one obstacle level with a `walls` column ("same":
+    layout 0, "different": every other layout), and that level: `fraction`, or the
+    highest level run on both groups; None without both groups."""
+    d = ev[ev["world"] == world] if len(ev) else ev
     if d.empty:
         return None
     d = d.assign(walls=np.where(d["layout"] == 0, "same", "different"))
@@ -123,7 +118,22 @@ def layout_success(ev: pd.DataFrame, world: str = "maze", fraction: float | None
         if both.empty:
             return None
         fraction = float(both.index.max())
-    d = d[np.isclose(d["fraction"], fraction)]
+    return d[np.isclose(d["fraction"], fraction)], fraction
+
+
+def layout_success(ev: pd.DataFrame, world: str = "maze", fraction: float | None = None):
+    """Table II: SR (%) per tuner on layout 0 ("same") vs other layouts ("different").
+
+    `ev` is `metrics.evaluation_rows(df)`. The obstacle level is `fraction`, or
+    the highest level run on both layouts (the paper: 200 obstacles, the
+    maximum). Returns (wide table indexed same/different with one column per
+    tuner, long table with n and successes), or None when the data has no
+    runs of `world` on both layout groups.
+    """
+    got = wall_groups(ev, world, fraction)
+    if got is None:
+        return None
+    d, fraction = got
     long = metrics.cell_stats(d, ["walls", "tuner"])
     long["sr (%)"] = 100.0 * long["sr"]
     long["fraction"] = fraction

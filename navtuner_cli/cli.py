@@ -49,7 +49,9 @@ app = typer.Typer(
 )
 
 # Sub-command modules under navtuner_cli.commands; each defines register(app).
-COMMANDS = ("world", "run", "replay", "sweep", "collect", "tune_static", "train", "report", "bench")
+COMMANDS = (
+    "world", "run", "replay", "sweep", "collect", "tune_static", "train", "report", "reproduce", "bench",
+)
 
 
 def _version(value: bool) -> None:

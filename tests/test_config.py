@@ -8,7 +8,8 @@ from navtuner_cli.config import compose, conf_dir, episode_spec, to_object
 from navtuner_cli.errors import NavTunerError
 from navtuner_cli.spec import EpisodeSpec
 
-GROUPS = sorted(p.name for p in conf_dir().iterdir() if p.is_dir() and p.name != "hydra")
+# conf/reproduce holds the scales `navtuner reproduce` reads (stage overrides), not a group.
+GROUPS = sorted(p.name for p in conf_dir().iterdir() if p.is_dir() and p.name not in {"hydra", "reproduce"})
 OPTIONS = [(g, p.stem) for g in GROUPS for p in sorted((conf_dir() / g).glob("*.yaml"))]
 LAUNCHERS = sorted(
     {p.stem for p in (conf_dir() / "hydra" / "launcher").glob("*.yaml")}

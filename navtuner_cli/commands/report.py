@@ -36,28 +36,12 @@ def report(
     ] = "png",
 ) -> None:
     """Write every table and figure the runs' data allows, with index.md and index.html."""
-    from rich.console import Console
-
     from analysis import report as report_mod
     from navtuner_cli.commands import resumable
-    from navtuner_cli.experiment.sweep import first_missing
 
-    console = Console(stderr=True)
     fmts = report_mod.parse_formats(formats)
-    dest = Path(out) if out is not None else report_mod.default_out(run_dirs)
-    stage = dest.parent / f".{dest.name}.partial-{os.getpid()}"
-    made = first_missing(dest.parent)
-    try:
-        with resumable("no report file was changed; `{command}` draws the report"):
-            with console.status("reading ledgers") as status:
-                rep = report_mod.build(run_dirs, stage, fmts, progress=status.update)
-            _publish(stage, dest)
-    except BaseException:
-        if made is not None:
-            shutil.rmtree(made, ignore_errors=True)
-        raise
-    finally:
-        shutil.rmtree(stage, ignore_errors=True)
+    with resumable("no report file was changed; `{command}` draws the report"):
+        rep, dest = write_report(run_dirs, out, fmts)
     figs = sum(1 for item in rep.items if item.figure)
     typer.echo(
         f"report: {dest / 'index.html'} ({rep.episodes} episodes, {rep.errors} errors, "
@@ -65,6 +49,32 @@ def report(
     )
     for note in rep.notes:
         typer.echo(f"note: {note}")
+
+
+def write_report(run_dirs, out: Path | None, formats, quiet: bool = False):
+    """Draw the report of `run_dirs` into `out` (default: report/ in the first run
+    directory) through a hidden staging folder, moved into place once complete;
+    returns (Report, destination)."""
+    from rich.console import Console
+
+    from analysis import report as report_mod
+    from navtuner_cli.experiment.sweep import first_missing
+
+    console = Console(stderr=True, quiet=quiet)
+    dest = Path(out) if out is not None else report_mod.default_out(run_dirs)
+    stage = dest.parent / f".{dest.name}.partial-{os.getpid()}"
+    made = first_missing(dest.parent)
+    try:
+        with console.status("reading ledgers") as status:
+            rep = report_mod.build(run_dirs, stage, formats, progress=status.update)
+        _publish(stage, dest)
+    except BaseException:
+        if made is not None:
+            shutil.rmtree(made, ignore_errors=True)
+        raise
+    finally:
+        shutil.rmtree(stage, ignore_errors=True)
+    return rep, dest
 
 
 def _publish(stage: Path, dest: Path) -> None:

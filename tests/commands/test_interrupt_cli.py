@@ -197,3 +197,21 @@ def test_train_dqn_ctrl_c_stops_the_actors_and_resumes(tmp_path):
     setup = prepare([*TINY_DQN, f"tuner.dqn.rollouts={done + 1}", f"paths.runs_dir={runs}"])
     summary = train(setup, plot=False)
     assert summary.resumed_from == done and summary.rollouts == done + 1
+
+
+def test_reproduce_ctrl_c_records_no_unfinished_unit_and_says_how_to_go_on(tmp_path):
+    import json
+
+    out = tmp_path / "study"
+    col = out / "collect_smoke" / "max_depth"
+    code, _, err = interrupt_when(
+        ["reproduce", "--scale", "smoke", "--out", str(out), "-q", "executor.n_jobs=2"],
+        lambda: _records(col) >= 2,
+    )
+    assert code == 130
+    last = err.strip().splitlines()[-1]
+    assert last.startswith("interrupted: finished units are recorded in") and "reproduce" in last
+    assert "Traceback" not in err
+    state = json.loads((out / "reproduce.json").read_text())
+    assert state["scale"] == "smoke" and state["units"] == {}  # the collection did not finish
+    assert not (out / "collect_smoke" / "dataset.npz").exists()

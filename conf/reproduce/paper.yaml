@@ -1,0 +1,24 @@
+# navtuner reproduce --scale paper: the study at the paper's counts.
+# Seeds: collection 0-49; greedy learning-curve episodes 90000-90049; DQN
+# training rollouts >= 2^30; evaluation from evaluation.seed_start (300000),
+# so no evaluated problem is one a tuner was trained, collected or searched on.
+description: the paper's counts (3000 collect runs, 1000 / 4000 rollouts, >= 200 / 50 seeds per cell)
+collect: [collect=paper]  # 50 runs x 4 rho x (10 d_LA + 5 f_GP bins) = 3000 episodes of 600 s
+supervised: []  # the six presets at their defaults (60 epochs, best validation epoch kept)
+dqn:  # preset -> overrides; each is trained, then its greedy snapshots are evaluated
+  dqn_2d_scratch: []  # 1000 rollouts
+  dqn_2d_warm: []  # 1000 rollouts, the first 200 cloning the best values
+  dqn_7d: []  # 4000 rollouts
+  dqn_2d_long: []  # 4000 rollouts: the 2D NavTuner of the paper's Fig. 8
+evaluation:
+  overrides: [obstacles=test_types, episode.timeout=300]
+  seed_start: 300000
+  levels: [0.0, 0.25, 0.5, 0.75, 1.0]
+  tuners: [fixed, oracle, classifier_linear, classifier_mlp, classifier_cnn, regressor_linear,
+           regressor_mlp, regressor_cnn, dqn_2d_scratch, dqn_2d_warm, dqn_7d, dqn_2d_long]
+  scenes:  # sweep name suffix -> world overrides and paired seeds per cell
+    maze: {overrides: [world=maze, world.layout=0], seeds: 200}
+    maze_layout1: {overrides: [world=maze, world.layout=1], seeds: 200}
+    campus: {overrides: [world=campus], seeds: 50}
+    sector: {overrides: [world=sector], seeds: 50}
+    office: {overrides: [world=office], seeds: 50}

@@ -1,0 +1,24 @@
+# navtuner reproduce --scale quick: every stage at a fraction of the paper's
+# counts, to see the whole study in under an hour on 2 cores. Seed ranges as
+# in paper.yaml.
+description: every stage at reduced counts (under an hour on 2 cores)
+collect: [collect=paper, collect.runs=12]  # 12 runs x 4 rho x 15 bins = 720 episodes of 600 s
+supervised: [tuner.supervised.epochs=20]
+dqn:
+  dqn_2d_scratch: [tuner.dqn.rollouts=100, tuner.dqn.eval_every=50, tuner.dqn.eval_episodes=20]
+  dqn_2d_warm: [tuner.dqn.rollouts=100, tuner.dqn.warm_rollouts=30, tuner.dqn.eval_every=50,
+                tuner.dqn.eval_episodes=20]
+  dqn_7d: [tuner.dqn.rollouts=200, tuner.dqn.eval_every=100, tuner.dqn.eval_episodes=20]
+  dqn_2d_long: [tuner.dqn.rollouts=200, tuner.dqn.eval_every=100, tuner.dqn.eval_episodes=20]
+evaluation:
+  overrides: [obstacles=test_types, episode.timeout=300]
+  seed_start: 300000
+  levels: [0.0, 0.25, 0.5, 0.75, 1.0]
+  tuners: [fixed, oracle, classifier_linear, classifier_mlp, classifier_cnn, regressor_linear,
+           regressor_mlp, regressor_cnn, dqn_2d_scratch, dqn_2d_warm, dqn_7d, dqn_2d_long]
+  scenes:
+    maze: {overrides: [world=maze, world.layout=0], seeds: 12}
+    maze_layout1: {overrides: [world=maze, world.layout=1], seeds: 12}
+    campus: {overrides: [world=campus], seeds: 6}
+    sector: {overrides: [world=sector], seeds: 6}
+    office: {overrides: [world=office], seeds: 6}

@@ -1,0 +1,25 @@
+# navtuner reproduce --scale smoke: tiny counts that run every stage end to end
+# in a few minutes (its numbers mean nothing). Seed ranges as in paper.yaml.
+description: tiny counts that check every stage end to end
+collect: [collect=smoke]  # 2 runs x 2 rho x 4 bins = 16 episodes of 20 s
+supervised: [tuner.supervised.epochs=2]
+dqn:
+  dqn_2d_scratch: &tiny [tuner.dqn.rollouts=4, tuner.dqn.checkpoint_every=2, tuner.dqn.eval_every=2,
+                         tuner.dqn.eval_episodes=2, tuner.dqn.episode_timeout=30, tuner.dqn.learning_starts=8]
+  dqn_2d_warm: [tuner.dqn.rollouts=4, tuner.dqn.warm_rollouts=2, tuner.dqn.checkpoint_every=2,
+                tuner.dqn.eval_every=2, tuner.dqn.eval_episodes=2, tuner.dqn.episode_timeout=30,
+                tuner.dqn.learning_starts=8]
+  dqn_7d: *tiny
+  dqn_2d_long: *tiny
+evaluation:
+  overrides: [obstacles=test_types, episode.timeout=40]
+  seed_start: 300000
+  levels: [0.0, 1.0]
+  tuners: [fixed, oracle, classifier_linear, classifier_mlp, classifier_cnn, regressor_linear,
+           regressor_mlp, regressor_cnn, dqn_2d_scratch, dqn_2d_warm, dqn_7d, dqn_2d_long]
+  scenes:
+    maze: {overrides: [world=maze, world.layout=0], seeds: 1}
+    maze_layout1: {overrides: [world=maze, world.layout=1], seeds: 1}
+    campus: {overrides: [world=campus], seeds: 1}
+    sector: {overrides: [world=sector], seeds: 1}
+    office: {overrides: [world=office], seeds: 1}

@@ -1,0 +1,102 @@
+"""`navtuner reproduce`: the whole study (collect, train, evaluate, report), staged and resumable."""
+
+from __future__ import annotations
+
+import json
+import shlex
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from navtuner_cli.errors import NavTunerError
+
+
+def register(app: typer.Typer) -> None:
+    app.command(
+        "reproduce",
+        context_settings={"allow_extra_args": False, "ignore_unknown_options": True},
+    )(reproduce)
+
+
+def reproduce(
+    overrides: Annotated[
+        list[str] | None,
+        typer.Argument(
+            help="Hydra overrides every stage shares, e.g. executor.n_jobs=2 or "
+            "executor=dask executor.address=tcp://HOST:8786 (the stages' own settings "
+            "come from conf/reproduce/<scale>.yaml)."
+        ),
+    ] = None,
+    scale: Annotated[
+        str,
+        typer.Option(
+            "--scale",
+            "-s",
+            help="smoke (minutes, checks every stage), quick (under an hour on 2 cores) or "
+            "paper (the paper's training counts, >= 200 / 50 paired seeds per cell).",
+        ),
+    ] = "smoke",  # fmt: skip
+    out: Annotated[
+        Path | None,
+        typer.Option(
+            "--out", "-o", help="Study folder (default: <paths.runs_dir>/reproduce_<scale>)."
+        ),
+    ] = None,
+    plan_only: Annotated[
+        bool,
+        typer.Option("--plan", help="Run nothing; print what the scale would do and how long."),
+    ] = False,
+    as_json: Annotated[bool, typer.Option("--json", help="With --plan: one JSON object.")] = False,
+    tuners: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--tuner", "-t", help="Add a tuner preset to the evaluation (repeatable), e.g. static."
+        ),
+    ] = None,
+    workers: Annotated[
+        str, typer.Option("--workers", help="Cluster sizes the plan projects, comma-separated.")
+    ] = "4,8,16,32",
+    quiet: Annotated[
+        bool, typer.Option("--quiet", "-q", help="No progress bars; one line per unit.")
+    ] = False,
+) -> None:
+    """Reproduce the study: collect, train the six supervised and four DQN tuners,
+    evaluate every tuner on the same held-out seeds in every world and level, report.
+
+    Each finished unit is recorded in <out>/reproduce.json and skipped on rerun; an
+    interrupted one resumes from its own checkpoints.
+    """
+    from navtuner_cli import reproduce as R
+    from navtuner_cli.commands import resumable
+
+    try:
+        sizes = tuple(int(x) for x in workers.split(",") if x.strip())
+        if not sizes or min(sizes) < 1:
+            raise ValueError
+    except ValueError:
+        raise NavTunerError(
+            f"--workers takes positive integers, comma-separated, got {workers!r}"
+        ) from None
+    if as_json and not plan_only:
+        raise NavTunerError("--json goes with --plan")
+    study = R.plan(scale, out, list(overrides or []), list(tuners or []))
+    if plan_only:
+        proj = R.projection(study, sizes)
+        typer.echo(json.dumps(proj, indent=1) if as_json else R.format_plan(proj, study))
+        return
+    R.check_resumable(study)
+    flags = [f"--scale={scale}", *([f"--out={out}"] if out is not None else [])]
+    flags += [f"--tuner={t}" for t in tuners or []] + (["--quiet"] if quiet else [])
+    command = shlex.join(["navtuner", "reproduce", *flags, *(overrides or [])])
+    with resumable(
+        f"finished units are recorded in {study.out / R.STATE_FILE}; `{{command}}` goes on "
+        "from the unit that was running"
+    ):
+        results = R.run(study, quiet=quiet, say=lambda s: typer.echo(s, err=True), command=command)
+    ran = [r for r in results if not r.skipped]
+    wall = sum(r.wall_s for r in ran)
+    typer.echo(
+        f"reproduce {scale}: {len(ran)} units run, {len(results) - len(ran)} done before, "
+        f"{wall:.0f} s; report {study.out / 'report' / 'index.md'}"
+    )

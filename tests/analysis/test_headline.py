@@ -1,0 +1,97 @@
+"""The headline (mean SR / dSR over scenes vs DV, beside the paper) and Table II with
+intervals, against numbers worked out by hand."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import analysis
+from analysis import headline, metrics
+from tests.analysis.conftest import make_episode, write_run
+
+# Per (world, fraction): successes out of 10 seeds for DV, the 2D and the 7D tuner.
+COUNTS = {
+    ("maze", 0.0): (10, 10, 10),
+    ("maze", 1.0): (4, 6, 9),
+    ("campus", 0.0): (10, 10, 10),
+    ("campus", 1.0): (8, 8, 10),
+}
+TUNERS = ("fixed", "dqn_2d_scratch", "dqn_7d")
+
+
+def _episodes():
+    eps = []
+    for (world, fraction), counts in COUNTS.items():
+        for tuner, k in zip(TUNERS, counts, strict=True):
+            for seed in range(10):
+                outcome = "success" if seed < k else "collision"
+                eps.append(
+                    (
+                        {},
+                        *make_episode(
+                            world=world, fraction=fraction, tuner=tuner, seed=seed, outcome=outcome
+                        ),
+                    )
+                )
+    return eps
+
+
+@pytest.fixture
+def ev(tmp_path):
+    return metrics.evaluation_rows(analysis.load([write_run(tmp_path / "h", _episodes())]))
+
+
+def test_headline_means_and_differences_by_hand(ev):
+    t = headline.headline(ev, boot=400).set_index("system")
+    assert list(t.index) == ["egoTEB (DV)", "2D NavTuner", "7D NavTuner"]
+    assert t.loc["2D NavTuner", "tuner"] == "dqn_2d_scratch"  # no dqn_2d_long in the data
+    # DV: maze (100 + 40) / 2 = 70, campus (100 + 80) / 2 = 90 -> 80; dSR (60 + 20) / 2 = 40
+    assert t.loc["egoTEB (DV)", "SR (%)"] == pytest.approx(80.0)
+    assert t.loc["egoTEB (DV)", "dSR (%)"] == pytest.approx(40.0)
+    # 7D: (95 + 100) / 2 = 97.5; dSR (10 + 0) / 2 = 5
+    assert t.loc["7D NavTuner", "SR (%)"] == pytest.approx(97.5)
+    assert t.loc["7D NavTuner", "dSR (%)"] == pytest.approx(5.0)
+    assert t.loc["7D NavTuner", "SR - DV"] == pytest.approx(17.5)
+    assert t.loc["7D NavTuner", "dSR - DV"] == pytest.approx(-35.0)
+    # 7 discordant pairs, all for the 7D tuner: exact McNemar p = 2 / 2^7
+    assert t.loc["7D NavTuner", "p McNemar"] == pytest.approx(2 / 2**7)
+    assert t.loc["2D NavTuner", "p McNemar"] == pytest.approx(0.5)  # 2 vs 0
+    for s in t.index:
+        assert t.loc[s, "SR lo"] <= t.loc[s, "SR (%)"] <= t.loc[s, "SR hi"]
+        assert t.loc[s, "dSR lo"] <= t.loc[s, "dSR (%)"] <= t.loc[s, "dSR hi"]
+    assert t.loc["7D NavTuner", "dSR - DV hi"] < 0  # a 35-point drop on 10 seeds is clear
+    assert (
+        t.loc["7D NavTuner", "paper SR (%)"] == 96.3
+        and t.loc["egoTEB (DV)", "paper dSR (%)"] == 19.5
+    )
+
+
+def test_headline_is_none_without_a_navtuner(ev):
+    assert headline.headline(ev[ev["tuner"] == "fixed"]) is None
+
+
+def test_table2_paired_intervals_and_tests(tmp_path):
+    eps = []
+    for layout, (k_dv, k_t) in ((0, (5, 9)), (1, (6, 6))):
+        for seed in range(10):
+            for tuner, k in (("fixed", k_dv), ("dqn_2d_scratch", k_t)):
+                outcome = "success" if seed < k else "collision"
+                eps.append(
+                    (
+                        {},
+                        *make_episode(
+                            layout=layout, fraction=1.0, tuner=tuner, seed=seed, outcome=outcome
+                        ),
+                    )
+                )
+    ev = metrics.evaluation_rows(analysis.load([write_run(tmp_path / "t2", eps)]))
+    t = headline.table2_paired(ev).set_index(["walls", "tuner"])
+    same = t.loc[("same", "dqn_2d_scratch")]
+    assert same["SR (%)"] == pytest.approx(90.0) and same["SR - DV"] == pytest.approx(40.0)
+    assert same["p McNemar"] == pytest.approx(2 / 2**4)  # 4 discordant, all one way
+    assert same["SR lo"] < 90.0 < same["SR hi"]
+    assert same["paper SR (%)"] == 81
+    diff = t.loc[("different", "dqn_2d_scratch")]
+    assert diff["SR - DV"] == pytest.approx(0.0) and diff["p McNemar"] == pytest.approx(1.0)
+    assert np.isnan(t.loc[("same", "fixed"), "SR - DV"])

@@ -1,0 +1,237 @@
+"""`navtuner reproduce`: the plan of each scale, refused inputs, stage skipping and
+resume (with stand-in stages), and, under -m slow, the smoke scale end to end."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from test_sweep_cli import _run  # noqa: E402
+
+from navtuner_cli import reproduce as R  # noqa: E402
+from navtuner_cli.errors import NavTunerError  # noqa: E402
+
+PAPER_TUNERS = {
+    "fixed", "oracle", "classifier_linear", "classifier_mlp", "classifier_cnn",
+    "regressor_linear", "regressor_mlp", "regressor_cnn",
+    "dqn_2d_scratch", "dqn_2d_warm", "dqn_7d", "dqn_2d_long",
+}  # fmt: skip
+
+
+def _plan_json(capsys, tmp_path, scale, *extra):
+    out = tmp_path / "study"
+    code, text, err = _run(["reproduce", "--scale", scale, "--out", str(out), "--plan", "--json",
+                            f"paths.runs_dir={tmp_path / 'runs'}", *extra], capsys)  # fmt: skip
+    assert code == 0, err
+    assert not out.exists() and not (tmp_path / "runs").exists()  # --plan writes nothing
+    return json.loads(text)
+
+
+@pytest.fixture(scope="module")
+def plans(tmp_path_factory):
+    """The projection of every scale, as --plan --json prints it (planned once)."""
+    root = tmp_path_factory.mktemp("plans")
+    runs = root / "runs"
+    out = {}
+    for scale in R.SCALES:
+        study = R.plan(scale, root / scale, [f"paths.runs_dir={runs}"])
+        out[scale] = json.loads(json.dumps(R.projection(study)))
+    assert not runs.exists() and not any((root / s).exists() for s in R.SCALES)
+    return out
+
+
+def test_plan_json_from_the_command_line_writes_nothing(tmp_path, capsys, plans):
+    p = _plan_json(capsys, tmp_path, "paper")
+    assert {k: v for k, v in p.items() if k != "out"} == {
+        k: v for k, v in plans["paper"].items() if k != "out"
+    }
+
+
+def test_paper_plan_has_the_papers_counts(plans):
+    p = plans["paper"]
+    assert set(p) >= {"scale", "stages", "evaluation", "projected_s", "projected_s_per_workers"}
+    stages = {s["name"]: s for s in p["stages"]}
+    assert list(stages) == ["collect", "supervised", "dqn", "evaluate", "report"]
+    assert stages["collect"]["episodes"] == 3000
+    assert stages["supervised"]["units"] == 6
+    assert stages["dqn"]["rollouts"] == 1000 + 1000 + 4000 + 4000
+    ev = p["evaluation"]
+    assert set(ev["tuners"]) == PAPER_TUNERS
+    assert ev["levels"] == [0.0, 0.25, 0.5, 0.75, 1.0]
+    assert ev["seeds"]["maze"] >= 200 and ev["seeds"]["maze_layout1"] >= 200
+    assert all(ev["seeds"][w] >= 50 for w in ("campus", "sector", "office"))
+    n_eval = sum(ev["seeds"].values()) * len(ev["levels"]) * len(ev["tuners"])
+    assert stages["evaluate"]["episodes"] == n_eval
+    for s in p["stages"]:
+        assert set(s) >= {"name", "episodes", "rollouts", "projected_s"} and s["projected_s"] > 0
+    assert p["projected_s"] == pytest.approx(sum(s["projected_s"] for s in p["stages"]), abs=1)
+    per = {int(k): v for k, v in p["projected_s_per_workers"].items()}
+    assert sorted(per) == [4, 8, 16, 32]
+    assert per[4] > per[8] > per[16] > per[32] > 0  # episodes spread, trainings do not
+
+
+def test_each_scale_is_smaller_than_the_next(plans):
+    totals = [sum(s["episodes"] for s in plans[x]["stages"]) for x in R.SCALES]
+    assert totals[0] < totals[1] < totals[2]
+    assert all(set(plans[x]["evaluation"]["tuners"]) == PAPER_TUNERS for x in R.SCALES)
+
+
+def test_extra_tuner_and_workers_reach_the_plan(tmp_path, capsys):
+    p = _plan_json(capsys, tmp_path, "smoke", "--tuner", "static", "--workers", "3,5")
+    assert p["evaluation"]["tuners"][-1] == "static"
+    assert set(p["projected_s_per_workers"]) == {"3", "5"}
+
+
+def test_text_plan_names_every_stage(tmp_path, capsys):
+    code, out, err = _run(
+        ["reproduce", "--scale", "quick", "--plan", "--out", str(tmp_path / "q")], capsys
+    )
+    assert code == 0, err
+    for stage in R.STAGES:
+        assert f"  {stage}" in out
+    assert "dask workers" in out and "paired seeds per cell" in out
+
+
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["--scale", "huge", "--plan"], "unknown scale 'huge'"),
+        (["--json"], "--json goes with --plan"),
+        (["--plan", "executor.n_jobs=-1"], "executor.n_jobs"),
+        (["--plan", "tuner=fixed"], "reproduce sets tuner itself"),
+        (["--plan", "sweep.seeds=3"], "reproduce sets sweep.seeds itself"),
+        (["--plan", "--workers", "0"], "--workers takes positive integers"),
+        (["--plan", "--tuner", "nosuchtuner"], "nosuchtuner"),
+    ],
+)
+def test_refused_inputs_exit_2_with_one_line(argv, message, tmp_path, capsys):
+    out = tmp_path / "study"
+    code, _, err = _run(["reproduce", "--out", str(out), *argv], capsys)
+    assert code == 2
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and message in lines[0], err
+    assert not out.exists()
+
+
+def test_a_folder_of_another_scale_or_not_a_study_is_refused(tmp_path, capsys):
+    out = tmp_path / "study"
+    out.mkdir()
+    (out / R.STATE_FILE).write_text(json.dumps({"scale": "quick", "overrides": [], "units": {}}))
+    code, _, err = _run(["reproduce", "--scale", "smoke", "--out", str(out)], capsys)
+    assert code == 2 and "holds a quick study" in err
+    other = tmp_path / "other"
+    other.mkdir()
+    (other / "notes.txt").write_text("mine")
+    code, _, err = _run(["reproduce", "--scale", "smoke", "--out", str(other)], capsys)
+    assert code == 2 and "not a study folder" in err
+    (out / R.STATE_FILE).write_text("{trunc")
+    code, _, err = _run(["reproduce", "--scale", "quick", "--out", str(out)], capsys)
+    assert code == 2 and "damaged" in err and len(err.strip().splitlines()) == 1
+
+
+def test_evaluation_seeds_overlapping_a_collection_are_refused(tmp_path):
+    study = R.plan("smoke", tmp_path / "s")
+    from navtuner_cli.config import compose
+
+    collect = {"seed_start": 299999, "runs": 2}
+    with pytest.raises(NavTunerError, match="overlap the collection seeds"):
+        R._check_seed_ranges(300000, 1, collect, study.units, compose([]))
+    with pytest.raises(NavTunerError, match="overlap the DQN training seeds"):
+        R._check_seed_ranges(2**30 - 1, 5, {"seed_start": 0, "runs": 1}, study.units, compose([]))
+    R._check_seed_ranges(300000, 1, {"seed_start": 0, "runs": 50}, study.units, compose([]))
+
+
+def test_measured_rates_replace_the_reference_and_scale_with_workers(tmp_path):
+    runs = tmp_path / "runs"
+    study = R.plan("paper", runs / "paper", [f"paths.runs_dir={runs}"])
+    before = R.projection(study, (1, 2))
+    assert all(v["source"] == "reference" for v in before["rates"].values())
+    old = runs / "reproduce_quick"
+    old.mkdir(parents=True)
+    # 100 maze evaluation episodes took 50 s on 2 workers: 1 worker-second each.
+    m = {"key": "evaluate:maze@300", "amount": 100, "wall_s": 50.0, "workers": 2, "cpu_s": 100.0}
+    (old / R.STATE_FILE).write_text(
+        json.dumps({"scale": "quick", "units": {"evaluate/maze": {"measured": [m]}}})
+    )
+    after = R.projection(study, (1, 2))
+    rate = after["rates"]["evaluate:maze@300"]
+    assert rate["s_per_unit"] == pytest.approx(1.0) and rate["source"].endswith(R.STATE_FILE)
+    maze_eps = sum(u.episodes for u in study.units if u.info.get("world") == "maze")
+    one, two = after["projected_s_per_workers"]["1"], after["projected_s_per_workers"]["2"]
+    # Episodes split over workers; the maze's share halves from 1 to 2 workers.
+    ref = R.rates(runs)
+    others = sum(
+        ref[c.key]["rate"] * c.amount
+        for u in study.units for c in u.costs if c.parallel and c.key != "evaluate:maze@300"
+    )  # fmt: skip
+    assert one - two == pytest.approx((maze_eps * 1.0 + others) / 2, rel=1e-3)
+
+
+def _stand_ins(monkeypatch, calls, fail_at=None):
+    def make(stage):
+        def runner(study, unit, quiet, command):
+            if unit.name == fail_at:
+                raise KeyboardInterrupt
+            calls.append(unit.name)
+            return f"ran {unit.name}", [R._measure(f"{stage}:x", 2, 1.0, 1)]
+
+        return runner
+
+    monkeypatch.setattr(R, "_RUNNERS", {s: make(s) for s in R.STAGES})
+
+
+def test_units_run_once_and_an_interrupted_study_resumes_at_the_unit(tmp_path, monkeypatch):
+    study = R.plan("smoke", tmp_path / "s")
+    names = [u.name for u in study.units]
+    calls: list[str] = []
+    _stand_ins(monkeypatch, calls, fail_at="dqn/dqn_7d")
+    with pytest.raises(KeyboardInterrupt):
+        R.run(study, say=lambda s: None)
+    stop = names.index("dqn/dqn_7d")
+    assert calls == names[:stop]
+    state = json.loads((study.out / R.STATE_FILE).read_text())
+    assert set(state["units"]) == set(names[:stop]) and state["scale"] == "smoke"
+    calls.clear()
+    _stand_ins(monkeypatch, calls)
+    results = R.run(study, say=lambda s: None)
+    assert calls == names[stop:]
+    assert [r.skipped for r in results] == [n in names[:stop] for n in names]
+    calls.clear()
+    results = R.run(study, say=lambda s: None)
+    assert calls == [] and all(r.skipped for r in results)  # nothing new: not even the report
+
+
+@pytest.mark.slow
+def test_smoke_scale_end_to_end(tmp_path, capsys):
+    out = tmp_path / "study"
+    code, text, err = _run(["reproduce", "--scale", "smoke", "--out", str(out), "-q"], capsys)
+    assert code == 0, err
+    assert "17 units run, 0 done before" in text
+    state = json.loads((out / R.STATE_FILE).read_text())
+    assert len(state["units"]) == 17 and all(u["done"] for u in state["units"].values())
+    col = out / "collect_smoke"
+    assert (col / "dataset.npz").is_file() and (col / "best_values.json").is_file()
+    for preset in R.SUPERVISED_PRESETS:
+        assert (col / "models" / preset / "model.pt").is_file()
+    for preset in ("dqn_2d_scratch", "dqn_2d_warm", "dqn_7d", "dqn_2d_long"):
+        d = out / f"train_{preset}" / "models" / preset
+        assert (d / "model.pt").is_file() and (d / "eval_log.csv").is_file()
+    from navtuner_cli.experiment.ledger import Ledger
+
+    for scene in ("maze", "maze_layout1", "campus", "sector", "office"):
+        with Ledger(out / f"eval_{scene}", create=False) as ledger:
+            recs = list(ledger.records())
+        assert len(recs) == 2 * 12 and all(r["status"] == "done" for r in recs)
+        assert {r["spec"]["tuner"]["name"] for r in recs} == PAPER_TUNERS
+        assert min(r["spec"]["seed"] for r in recs) >= 300000
+    index = (out / "report" / "index.md").read_text()
+    assert index.index("## Headline") < index.index("## Table I")
+    for name in ("headline.csv", "table2_paired.csv", "paired_vs_dv.csv", "fig5_success_rate.png"):
+        assert (out / "report" / name).is_file(), name
+    code, text, err = _run(["reproduce", "--scale", "smoke", "--out", str(out), "-q"], capsys)
+    assert code == 0 and "0 units run, 17 done before" in text
