@@ -14,7 +14,7 @@ import typer
 from typer.core import TyperGroup
 
 from navtuner_cli import __version__
-from navtuner_cli.commands import ARGV_KEY
+from navtuner_cli.commands import set_argv
 from navtuner_cli.errors import Interrupted, NavTunerError
 
 
@@ -27,7 +27,8 @@ class _Group(TyperGroup):
         return super().main(args, *a, **kw)
 
     def invoke(self, ctx):
-        ctx.meta[ARGV_KEY] = getattr(self, "_argv", sys.argv[1:])
+        # Kept for the resume hints (`commands.command_line`): typer's context is its own.
+        set_argv(getattr(self, "_argv", sys.argv[1:]))
         try:
             return super().invoke(ctx)
         except NavTunerError as exc:
@@ -50,7 +51,16 @@ app = typer.Typer(
 
 # Sub-command modules under navtuner_cli.commands; each defines register(app).
 COMMANDS = (
-    "world", "run", "replay", "sweep", "collect", "tune_static", "train", "report", "reproduce", "bench",
+    "world",
+    "run",
+    "replay",
+    "sweep",
+    "collect",
+    "tune_static",
+    "train",
+    "report",
+    "reproduce",
+    "bench",
 )
 
 
@@ -64,7 +74,9 @@ def _version(value: bool) -> None:
 def _root(
     version: Annotated[
         bool,
-        typer.Option("--version", callback=_version, is_eager=True, help="Print the version and exit."),
+        typer.Option(
+            "--version", callback=_version, is_eager=True, help="Print the version and exit."
+        ),
     ] = False,
 ) -> None:
     """NavTuner: learn to tune a hierarchical navigation stack online, in simulation."""

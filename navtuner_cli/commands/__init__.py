@@ -8,18 +8,19 @@ from contextlib import contextmanager
 
 from navtuner_cli.errors import Interrupted
 
-ARGV_KEY = "navtuner.argv"  # the command line's arguments, in the click context's meta
+_ARGV: list[str] | None = None  # the arguments of the command being run (set by the CLI group)
+
+
+def set_argv(argv: list[str]) -> None:
+    global _ARGV
+    _ARGV = list(argv)
 
 
 def command_line() -> str:
     """The command being run, as the user could type it again."""
     import sys
 
-    import click
-
-    ctx = click.get_current_context(silent=True)
-    argv = ctx.meta.get(ARGV_KEY) if ctx is not None else None
-    return shlex.join(["navtuner", *(sys.argv[1:] if argv is None else argv)])
+    return shlex.join(["navtuner", *(sys.argv[1:] if _ARGV is None else _ARGV)])
 
 
 @contextmanager

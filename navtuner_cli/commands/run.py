@@ -32,10 +32,14 @@ def run(
         list[str] | None,
         typer.Argument(help="Hydra overrides, e.g. world=maze obstacles.fraction=0.5 seed=3"),
     ] = None,
-    as_json: Annotated[bool, typer.Option("--json", help="Print the result as one JSON object.")] = False,
+    as_json: Annotated[
+        bool, typer.Option("--json", help="Print the result as one JSON object.")
+    ] = False,
     plot: Annotated[
         Path | None,
-        typer.Option(help="Draw the world, driven path, reference path, gaps and candidates to this PNG."),
+        typer.Option(
+            help="Draw the world, driven path, reference path, gaps and candidates to this PNG."
+        ),
     ] = None,
     animate: Annotated[
         Path | None,
@@ -50,6 +54,7 @@ def run(
     quiet: QuietOpt = False,
 ) -> None:
     """Run one episode and print its outcome."""
+    from navtuner_cli.commands import resumable
     from navtuner_cli.config import load_runnable_spec
     from navtuner_cli.experiment.episode import simulate
 
@@ -58,20 +63,27 @@ def run(
         _check_writable(plot)
     if animate is not None:
         check_animation(animate, every, fps, dpi, zoom)
-    episode = simulate(
-        spec,
-        snapshot_times=SNAPSHOT_TIMES if plot is not None else (),
-        frame_every=every if animate is not None else 0,
-    )
-    r = episode.result
-    if plot is not None:
-        from navtuner_cli.experiment.plot import plot_episode
-
-        plot_episode(episode, plot)
-    if animate is not None:
-        write_animation(
-            episode, spec, animate, every=every, fps=fps, zoom=zoom, dpi=dpi, quiet=quiet
+    # An episode keeps nothing on disk until it ends; the pictures come after it.
+    with resumable(
+        "the episode was not finished and nothing was written; `{command}` runs it again"
+    ):
+        episode = simulate(
+            spec,
+            snapshot_times=SNAPSHOT_TIMES if plot is not None else (),
+            frame_every=every if animate is not None else 0,
         )
+    r = episode.result
+    with resumable(
+        "the episode ended but its pictures may be incomplete; `{command}` runs it again"
+    ):
+        if plot is not None:
+            from navtuner_cli.experiment.plot import plot_episode
+
+            plot_episode(episode, plot)
+        if animate is not None:
+            write_animation(
+                episode, spec, animate, every=every, fps=fps, zoom=zoom, dpi=dpi, quiet=quiet
+            )
     if as_json:
         out = r.to_dict()
         out.pop("path", None)

@@ -28,8 +28,9 @@ OverridesArg = Annotated[
     ),
 ]
 
+
 def _fail(exc: NavTunerError):
-    typer.echo(f"error: {exc}", err=True)
+    typer.echo(f"{exc.label}: {exc}", err=True)
     raise typer.Exit(exc.exit_code)
 
 
@@ -71,31 +72,43 @@ def render(
     dpi: Annotated[int, typer.Option(help="Resolution of the picture [dots per inch].")] = 120,
 ) -> None:
     """Draw a world top-down: walls, holes, obstacles by type, start and goal."""
+    from navtuner_cli.commands import resumable
+
     try:
-        _check_writable(out)
-        world = _build(overrides)
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-
-        xmin, ymin, xmax, ymax = world.bounds
-        height = 7.0
-        width = height * (xmax - xmin) / (ymax - ymin) + 3.0
-        fig, ax = plt.subplots(figsize=(width, height))
-        try:
-            draw_world(world, ax)
-            fig.tight_layout()
-            buf = io.BytesIO()
-            fig.savefig(buf, format="png", dpi=dpi)
-        finally:
-            plt.close(fig)
-        try:
-            out.expanduser().write_bytes(buf.getvalue())
-        except OSError as exc:
-            raise NavTunerError(f"cannot write {out}: {exc.strerror or exc}") from None
+        with resumable(f"{out} was not written; `{{command}}` draws it again"):
+            _render(overrides, out, dpi)
     except NavTunerError as exc:
         _fail(exc)
+
+
+def _render(overrides, out: Path, dpi: int) -> None:
+    _check_writable(out)
+    world = _build(overrides)
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    xmin, ymin, xmax, ymax = world.bounds
+    height = 7.0
+    width = height * (xmax - xmin) / (ymax - ymin) + 3.0
+    fig, ax = plt.subplots(figsize=(width, height))
+    try:
+        draw_world(world, ax)
+        fig.tight_layout()
+        buf = io.BytesIO()
+        fig.savefig(buf, format="png", dpi=dpi)
+    finally:
+        plt.close(fig)
+    target = out.expanduser()
+    tmp = target.with_name(f".{target.name}.{os.getpid()}.tmp")
+    try:  # whole or not at all: an interrupt leaves no half-written picture
+        tmp.write_bytes(buf.getvalue())
+        os.replace(tmp, target)
+    except OSError as exc:
+        raise NavTunerError(f"cannot write {out}: {exc.strerror or exc}") from None
+    finally:
+        tmp.unlink(missing_ok=True)
     typer.echo(f"wrote {out} ({world.name}, {world.placed} of {world.requested} obstacles placed)")
 
 
@@ -115,13 +128,15 @@ def info(
     obstacles; tortuosity [-], path length over start-goal distance. NaN (JSON
     null) when the goal cannot be reached.
     """
+    from navtuner_cli.commands import resumable
     from navtuner_cli.experiment.episode import world_difficulty
 
     try:
-        world, spec = _build(overrides, with_spec=True)
+        with resumable("nothing was written; `{command}` builds the world again"):
+            world, spec = _build(overrides, with_spec=True)
+            difficulty = world_difficulty(spec, world)
     except NavTunerError as exc:
         _fail(exc)
-    difficulty = world_difficulty(spec, world)
     if as_json:
         out = world.to_dict()
         out["difficulty"] = {k: (v if math.isfinite(v) else None) for k, v in difficulty.items()}

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import importlib
 import os
+import sys
 import time
 import traceback
 import uuid
@@ -54,7 +55,9 @@ def resolve_fn(path: str) -> Callable:
     try:
         module = importlib.import_module(module_name)
     except ImportError as exc:
-        raise NavTunerError(f"sweep.episode_fn {path!r}: cannot import {module_name}: {exc}") from None
+        raise NavTunerError(
+            f"sweep.episode_fn {path!r}: cannot import {module_name}: {exc}"
+        ) from None
     fn = getattr(module, attr, None)
     if not callable(fn):
         raise NavTunerError(f"sweep.episode_fn {path!r}: {module_name} has no function {attr!r}")
@@ -132,7 +135,9 @@ class LocalExecutor:
         if not isinstance(n_jobs, int) or n_jobs < 0:
             raise NavTunerError(f"executor.n_jobs must be >= 0 (0 = all cores), got {n_jobs!r}")
         if backend not in ("loky", "multiprocessing"):
-            raise NavTunerError(f"executor.backend must be loky or multiprocessing, got {backend!r}")
+            raise NavTunerError(
+                f"executor.backend must be loky or multiprocessing, got {backend!r}"
+            )
         self.n_jobs = n_jobs or (os.cpu_count() or 1)
         self.backend = backend
 
@@ -148,30 +153,22 @@ class LocalExecutor:
             for key, spec in items:
                 yield run_one(fn_path, key, spec, in_worker=False)
             return
-        from joblib import Parallel, delayed, parallel_config
+        from concurrent.futures.process import BrokenProcessPool as StdBroken
+
         from joblib.externals.loky.process_executor import BrokenProcessPool
 
+        run_batch = self._joblib if self.backend == "loky" else self._stdlib
         pending = dict(items)  # not yet returned, in order
         suspects: list[str] = []  # in flight when a worker died: each runs again alone
         while pending:
             solo = suspects.pop(0) if suspects else None
             batch = [(solo, pending[solo])] if solo is not None else list(pending.items())
-            handed: list[str] = []  # joblib takes the calls as it dispatches them
-            calls = _calls(delayed(run_one), fn_path, batch, handed)
+            handed: list[str] = []  # the keys the pool has taken, as it takes them
             try:
-                with parallel_config(
-                    backend=self.backend, inner_max_num_threads=1, initializer=ignore_interrupts
-                ):
-                    parallel = Parallel(
-                        n_jobs=max(2, min(self.n_jobs, len(batch))),  # 1 would run in-process
-                        return_as="generator_unordered",
-                        batch_size=1,  # each record reaches the ledger as soon as its episode ends
-                        pre_dispatch="2*n_jobs",
-                    )
-                    for out in parallel(calls):
-                        pending.pop(out["key"], None)
-                        yield out
-            except BrokenProcessPool as exc:
+                for out in run_batch(fn_path, batch, handed):
+                    pending.pop(out["key"], None)
+                    yield out
+            except (BrokenProcessPool, StdBroken) as exc:
                 if solo is not None:
                     reason = str(exc).strip().splitlines()[0] if str(exc).strip() else ""
                     del pending[solo]
@@ -179,8 +176,63 @@ class LocalExecutor:
                 else:
                     suspects = [k for k in handed if k in pending]
 
+    def _joblib(self, fn_path: str, batch, handed: list[str]) -> Iterator[dict]:
+        from joblib import Parallel, delayed, parallel_config
+
+        calls = _calls(delayed(run_one), fn_path, batch, handed)
+        with parallel_config(
+            backend="loky", inner_max_num_threads=1, initializer=ignore_interrupts
+        ):
+            parallel = Parallel(
+                n_jobs=max(2, min(self.n_jobs, len(batch))),  # 1 would run in-process
+                return_as="generator_unordered",
+                batch_size=1,  # each record reaches the ledger as soon as its episode ends
+                pre_dispatch="2*n_jobs",
+            )
+            yield from parallel(calls)
+
+    def _stdlib(self, fn_path: str, batch, handed: list[str]) -> Iterator[dict]:
+        """The standard library's process pool (backend multiprocessing): unlike joblib's
+        multiprocessing backend, it notices a dead worker (BrokenProcessPool) instead of
+        waiting for its result forever."""
+        import multiprocessing
+        from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+
+        n = min(self.n_jobs, len(batch))
+        pool = ProcessPoolExecutor(
+            max_workers=n,
+            mp_context=multiprocessing.get_context("spawn"),
+            initializer=_stdlib_worker,
+        )
+        todo = iter(batch)
+        flying: dict = {}
+        try:
+            while True:
+                while len(flying) < 2 * n:  # as joblib's pre_dispatch="2*n_jobs"
+                    nxt = next(todo, None)
+                    if nxt is None:
+                        break
+                    flying[pool.submit(run_one, fn_path, *nxt)] = nxt[0]
+                    handed.append(nxt[0])
+                if not flying:
+                    return
+                done, _ = wait(flying, return_when=FIRST_COMPLETED)
+                for fut in done:
+                    del flying[fut]
+                    yield fut.result()  # BrokenProcessPool when a worker died
+        finally:
+            for proc in list(getattr(pool, "_processes", {}).values()):
+                if proc.is_alive() and (flying or sys.exc_info()[0] is not None):
+                    proc.terminate()  # interrupted or broken: do not wait for running episodes
+            pool.shutdown(wait=True, cancel_futures=True)
+
     def close(self) -> None:
         pass
+
+
+def _stdlib_worker() -> None:
+    ignore_interrupts()
+    limit_threads()
 
 
 def _calls(call, fn_path: str, items: list[tuple[str, dict]], handed: list[str]) -> Iterator:

@@ -78,7 +78,8 @@ def _records(run_dir: Path) -> int:
         return 0
 
 
-def test_sweep_ctrl_c_keeps_finished_episodes_and_resumes(tmp_path, capsys):
+@pytest.mark.parametrize("backend", ["loky", "multiprocessing"])
+def test_sweep_ctrl_c_keeps_finished_episodes_and_resumes(tmp_path, capsys, backend):
     run = tmp_path / "runs" / "cc"
     args = [
         f"paths.runs_dir={tmp_path / 'runs'}",
@@ -86,6 +87,7 @@ def test_sweep_ctrl_c_keeps_finished_episodes_and_resumes(tmp_path, capsys):
         "sweep.episode_fn=sweep_episodes:slow",
         "sweep.seeds=60",
         "executor.n_jobs=2",
+        f"executor.backend={backend}",
     ]
     code, out, err = interrupt_when(["sweep", "-q", *args], lambda: _records(run) >= 4)
     assert code == 130 and out == ""

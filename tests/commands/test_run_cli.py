@@ -61,3 +61,22 @@ def test_sweep_refuses_a_bad_fixed_parameter_before_writing(tmp_path):
     )
     assert r.exit_code == 2 and "max_depth" in r.stderr
     assert not (tmp_path / "bad").exists()
+
+
+def test_ctrl_c_in_the_episode_is_one_line_exit_130_and_writes_no_picture(
+    tmp_path, monkeypatch, capsys
+):
+    from navtuner_cli.cli import main
+    from navtuner_cli.experiment import episode
+
+    def interrupted(*a, **kw):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(episode, "simulate", interrupted)
+    png = tmp_path / "ep.png"
+    with pytest.raises(SystemExit) as exc:
+        main(["run", *QUICK, "--plot", str(png)])
+    assert exc.value.code == 130
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("interrupted: the episode was not finished")
+    assert "navtuner run seed=4 --plot" in lines[0] and not png.exists()

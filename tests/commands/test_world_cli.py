@@ -101,3 +101,23 @@ def test_unwritable_output_path_exits_2(tmp_path):
         assert not (locked / "w.png").exists()
     finally:
         os.chmod(locked, 0o700)
+
+
+@pytest.mark.parametrize("command", ["render", "info"])
+def test_ctrl_c_is_one_line_exit_130_and_writes_nothing(command, tmp_path, monkeypatch, capsys):
+    from navtuner_cli.cli import main
+    from navtuner_cli.commands import world as world_cmd
+
+    def interrupted(*a, **kw):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(world_cmd, "_build", interrupted)
+    out = tmp_path / "w.png"
+    args = ["world", command, "world=office"] + (["--out", str(out)] if command == "render" else [])
+    with pytest.raises(SystemExit) as exc:
+        main(args)
+    assert exc.value.code == 130
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("interrupted: ")
+    assert f"`navtuner world {command} world=office" in lines[0]
+    assert not out.exists() and not list(tmp_path.iterdir())

@@ -8,6 +8,7 @@ import sqlite3
 import subprocess
 import time
 
+import pytest
 from sweep_episodes import quick
 from sweep_helpers import cli_cmd, ledger_count, ledger_rows, worker_env
 
@@ -62,7 +63,8 @@ def test_resume_after_kill_9(runs):
             assert got == expected
 
 
-def test_a_worker_killed_mid_sweep_costs_only_its_episode(runs):
+@pytest.mark.parametrize("backend", ["loky", "multiprocessing"])
+def test_a_worker_killed_mid_sweep_costs_only_its_episode(runs, backend):
     """A worker dying under an episode: the sweep starts new workers and finishes. The
     episodes in flight at the loss run again, each alone: the one that kills its worker
     every time becomes an error record, the others are done, each exactly once."""
@@ -72,6 +74,7 @@ def test_a_worker_killed_mid_sweep_costs_only_its_episode(runs):
         "sweep.episode_fn=sweep_episodes:kills_worker",
         "sweep.seeds=12",
         "executor.n_jobs=2",
+        f"executor.backend={backend}",
     ]
     report = run_sweep(overrides, quiet=True)
     with Ledger(runs / "lost", create=False) as led:
