@@ -41,6 +41,8 @@ SUPERVISED_PRESETS = (
     "regressor_linear", "regressor_mlp", "regressor_cnn",
 )  # fmt: skip
 STATE_VERSION = 1
+# Tuner kinds whose files (best values, models) the study itself makes.
+_MADE_HERE = ("fixed", "oracle", "classifier", "regressor", "dqn")
 
 
 # --------------------------------------------------------------------------- plan
@@ -75,6 +77,7 @@ class Study:
     units: list[Unit]
     evaluation: dict
     description: str = ""
+    inputs: dict = field(default_factory=dict)  # files copied in: path in the study -> source
 
     def stage_overrides(self, unit: Unit) -> list[str]:
         # The study's folder after the user's overrides: a paths.runs_dir given there
@@ -158,6 +161,7 @@ def plan(
     # 2. supervised: the six presets on the collection's samples
     sup = _strs(data.get("supervised"), f"{where} supervised")
     checked: set[str] = set()  # tuner presets composed and checked already
+    inputs: dict[str, str] = {}  # files the study copies in: path in the study -> source
     for preset in SUPERVISED_PRESETS:
         ovs = [*collect_sel, *sup, f"tuner={preset}"]
         t = to_object(compose([*overrides, *ovs])).tuner
@@ -220,7 +224,9 @@ def plan(
         c = compose([*overrides, *ovs])
         for tname in tuners:  # every other tuner preset exists and is well formed (once)
             if tname not in checked:
-                check_spec(to_object(compose([*overrides, *ovs, f"tuner={tname}"])).tuner)
+                t = check_spec(to_object(compose([*overrides, *ovs, f"tuner={tname}"])).tuner)
+                if t.kind not in _MADE_HERE:  # the study copies in the file it reads
+                    inputs.update(_tuner_inputs(t, tname, runs_dir(base)))
                 checked.add(tname)
         n_ep = n * len(levels) * len(tuners)
         units.append(Unit("evaluate", f"evaluate/{scene}", ovs, episodes=n_ep,
@@ -237,7 +243,22 @@ def plan(
         "seeds": seeds_of,
         "seed_start": seed_start,
     }
-    return Study(scale, out, overrides, units, evaluation, str(data.get("description", "")))
+    return Study(scale, out, overrides, units, evaluation, str(data.get("description", "")), inputs)
+
+
+def _tuner_inputs(spec, name: str, runs: Path) -> dict[str, str]:
+    """The file a tuner the study does not make reads (a static tuner's
+    static_best.json): the newest under the user's runs folder, or the configured
+    one, copied into <study>/inputs/<name>/ so the study keeps what it evaluated."""
+    from navtuner_cli.tuners.lookup import resolve
+
+    got = resolve(spec, runs)
+    files = {}
+    for attr in ("model", "best_values"):
+        path = getattr(got, attr, "")
+        if path:
+            files[f"inputs/{name}/{Path(path).name}"] = str(Path(path).resolve())
+    return files
 
 
 def _check_seed_ranges(start: int, n: int, collect: dict, units: list[Unit], base) -> None:
@@ -445,6 +466,7 @@ def run(
             "units": {},
         }
         _write_state(study.out, state)
+    _copy_inputs(study)
     results: list[UnitResult] = []
     ran_any = False
     n = len(study.units)
@@ -471,6 +493,20 @@ def run(
         say(f"{head}: {summary} [{wall:.0f} s]")
         results.append(UnitResult(unit.name, False, wall, summary))
     return results
+
+
+def _copy_inputs(study: Study) -> None:
+    """Copy the files of tuners the study does not make into it, once (atomically)."""
+    import shutil
+
+    for rel, src in study.inputs.items():
+        dest = study.out / rel
+        if dest.is_file():
+            continue
+        dest.parent.mkdir(parents=True, exist_ok=True)
+        tmp = dest.with_name(f".{dest.name}.{os.getpid()}.tmp")
+        shutil.copyfile(src, tmp)
+        os.replace(tmp, dest)
 
 
 def _describe(unit: Unit) -> str:

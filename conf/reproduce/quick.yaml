@@ -1,8 +1,8 @@
 # navtuner reproduce --scale quick: every stage at a fraction of the paper's
-# counts, to see the whole study in under an hour on 2 cores. Seed ranges as
-# in paper.yaml.
-description: every stage at reduced counts (under an hour on 2 cores)
-collect: [collect=paper, collect.runs=12]  # 12 runs x 4 rho x 15 bins = 720 episodes of 600 s
+# counts, to see the whole study in well under an hour on 2 cores. Seed ranges
+# as in paper.yaml.
+description: every stage at reduced counts (well under an hour on 2 cores)
+collect: [collect=paper, collect.runs=8]  # 8 runs x 4 rho x 15 bins = 480 episodes of 600 s
 supervised: [tuner.supervised.epochs=20]
 dqn:
   dqn_2d_scratch: [tuner.dqn.rollouts=100, tuner.dqn.eval_every=50, tuner.dqn.eval_episodes=20]
@@ -17,8 +17,8 @@ evaluation:
   tuners: [fixed, oracle, classifier_linear, classifier_mlp, classifier_cnn, regressor_linear,
            regressor_mlp, regressor_cnn, dqn_2d_scratch, dqn_2d_warm, dqn_7d, dqn_2d_long]
   scenes:
-    maze: {overrides: [world=maze, world.layout=0], seeds: 12}
-    maze_layout1: {overrides: [world=maze, world.layout=1], seeds: 12}
-    campus: {overrides: [world=campus], seeds: 6}
-    sector: {overrides: [world=sector], seeds: 6}
-    office: {overrides: [world=office], seeds: 6}
+    maze: {overrides: [world=maze, world.layout=0], seeds: 8}
+    maze_layout1: {overrides: [world=maze, world.layout=1], seeds: 8}
+    campus: {overrides: [world=campus], seeds: 4}
+    sector: {overrides: [world=sector], seeds: 4}
+    office: {overrides: [world=office], seeds: 4}

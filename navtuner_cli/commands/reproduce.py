@@ -51,7 +51,10 @@ def reproduce(
     tuners: Annotated[
         list[str] | None,
         typer.Option(
-            "--tuner", "-t", help="Add a tuner preset to the evaluation (repeatable), e.g. static."
+            "--tuner",
+            "-t",
+            help="Add a tuner preset to the evaluation (repeatable), e.g. static (which reads "
+            "the newest static_best.json under the study folder: copy one there first).",
         ),
     ] = None,
     workers: Annotated[

@@ -25,10 +25,11 @@ PAPER_TUNERS = {
 
 def _plan_json(capsys, tmp_path, scale, *extra):
     out = tmp_path / "study"
+    before = sorted(tmp_path.rglob("*"))
     code, text, err = _run(["reproduce", "--scale", scale, "--out", str(out), "--plan", "--json",
                             f"paths.runs_dir={tmp_path / 'runs'}", *extra], capsys)  # fmt: skip
     assert code == 0, err
-    assert not out.exists() and not (tmp_path / "runs").exists()  # --plan writes nothing
+    assert not out.exists() and sorted(tmp_path.rglob("*")) == before  # --plan writes nothing
     return json.loads(text)
 
 
@@ -82,9 +83,19 @@ def test_each_scale_is_smaller_than_the_next(plans):
 
 
 def test_extra_tuner_and_workers_reach_the_plan(tmp_path, capsys):
+    code, _, err = _run(["reproduce", "--plan", "--tuner", "static", "--out", str(tmp_path / "s"),
+                         f"paths.runs_dir={tmp_path / 'runs'}"], capsys)  # fmt: skip
+    assert code == 2 and "no static_best.json under" in err
+    search = tmp_path / "runs" / "search"
+    search.mkdir(parents=True)
+    (search / "static_best.json").write_text("{}")
     p = _plan_json(capsys, tmp_path, "smoke", "--tuner", "static", "--workers", "3,5")
     assert p["evaluation"]["tuners"][-1] == "static"
     assert set(p["projected_s_per_workers"]) == {"3", "5"}
+    study = R.plan("smoke", tmp_path / "s", [f"paths.runs_dir={tmp_path / 'runs'}"], ["static"])
+    assert study.inputs == {"inputs/static/static_best.json": str(search / "static_best.json")}
+    R._copy_inputs(study)  # what a run does first: the study keeps the file it evaluates
+    assert (tmp_path / "s" / "inputs" / "static" / "static_best.json").read_text() == "{}"
 
 
 def test_text_plan_names_every_stage(tmp_path, capsys):
