@@ -408,10 +408,16 @@ def greedy_curves(curves: dict):
     return fig
 
 
+FOREST_MAX_ROWS = 60  # beyond this the forest shows only the pooled rows (level 'all')
+
+
 def paired_forest(t: pd.DataFrame):
-    """SR(tuner) - SR(DV) with 95 % intervals, one row per (scene, level, tuner)."""
+    """SR(tuner) - SR(DV) with 95 % intervals, one row per (scene, level, tuner); only
+    the per-scene pooled rows when there are more than FOREST_MAX_ROWS."""
     if t.empty:
         raise ValueError("no paired comparisons")
+    if len(t) > FOREST_MAX_ROWS and (t["level"] == "all").any():
+        t = t[t["level"] == "all"]
     with _rc():
         fig = _new_figure(style.PANEL_WIDTH * 1.6, 0.6 + 0.22 * len(t))
         ax = fig.subplots()
@@ -447,15 +453,16 @@ def headline(t: pd.DataFrame):
             ours = t[f"{col} (%)"].to_numpy(float)
             err = np.vstack(
                 [ours - t[f"{col} lo"].to_numpy(float), t[f"{col} hi"].to_numpy(float) - ours]
-            )
+            ).clip(0.0, None)
             colors = [style.tuner_color(n) for n in t["tuner"]]
             ax.bar(x - 0.2, ours, 0.38, color=colors, yerr=err, capsize=2, label="this study")
             paper = pd.to_numeric(t[f"paper {col} (%)"], errors="coerce").to_numpy(float)
             ok = np.isfinite(paper)
             ax.bar(x[ok] + 0.2, paper[ok], 0.38, color="none", edgecolor=np.array(colors)[ok],
                    hatch="///", label="paper")  # fmt: skip
-            for xi, v in zip(x - 0.2, ours, strict=True):
-                ax.annotate(f"{v:.1f}", (xi, v), xytext=(0, 2), textcoords="offset points",
+            tops = ours + err[1]  # the labels sit above the error bars
+            for xi, v, top in zip(x - 0.2, ours, tops, strict=True):
+                ax.annotate(f"{v:.1f}", (xi, top), xytext=(0, 2), textcoords="offset points",
                             ha="center", fontsize=6)  # fmt: skip
             for xi, v in zip(x[ok] + 0.2, paper[ok], strict=True):
                 ax.annotate(f"{v:.1f}", (xi, v), xytext=(0, 2), textcoords="offset points",
@@ -464,7 +471,9 @@ def headline(t: pd.DataFrame):
                 x, [s.replace(" NavTuner", "\nNavTuner") for s in t["system"]], fontsize=7
             )
             ax.set_title(title, fontsize=8)
-        axes[1].legend(fontsize=6, loc="upper right")
+            ax.set_ylim(0, 1.12 * max(np.nanmax(tops), np.nanmax(np.append(paper, 0.0)), 1.0))
+        handles, labels = axes[0].get_legend_handles_labels()
+        _legend(fig, handles, labels)
     return fig
 
 

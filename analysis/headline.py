@@ -10,7 +10,13 @@ dqn_2d_scratch when that was not run.
 Uncertainty: a paired bootstrap over the seeds of each (scene, level) cell,
 every system resampled on the same problems, for the means over scenes of SR
 and dSR and their differences from DV; the exact McNemar test on all pooled
-pairs for the SR difference.
+pairs for the SR difference. A resampled max - min over levels is biased up
+(noise alone widens it, much so on few seeds), so neither the percentile
+interval nor the basic one (2 x estimate - the percentiles) is right alone:
+dSR intervals are the union of the two, which holds the estimate and errs wide
+(dSR's own clipped at 0); SR intervals are percentile ones. The dSR p-value is
+the share of resampled differences, centred on their mean, at least as far
+from 0 as the estimate.
 """
 
 from __future__ import annotations
@@ -109,6 +115,13 @@ def headline(ev: pd.DataFrame, boot: int = BOOT, seed: int = 0) -> pd.DataFrame 
         boots[k] = v[:, idx].mean(axis=2).T  # (boot, systems)
     b_sr, b_dsr = _summaries(boots, scenes)  # (boot, systems)
     lo, hi = 100 * (1 - Z_LEVEL) / 2, 100 * (1 + Z_LEVEL) / 2
+
+    def basic(point: float, samples: np.ndarray, floor: float | None = None) -> tuple[float, float]:
+        """Union of the percentile and the basic bootstrap interval."""
+        q_lo, q_hi = np.percentile(samples, lo), np.percentile(samples, hi)
+        a, b = min(q_lo, 2 * point - q_hi), max(q_hi, 2 * point - q_lo)
+        return (max(a, floor), max(b, floor)) if floor is not None else (a, b)
+
     pooled = np.concatenate(list(cells.values()), axis=1)
     rows = []
     for j, (label, name) in enumerate(systems):
@@ -123,22 +136,24 @@ def headline(ev: pd.DataFrame, boot: int = BOOT, seed: int = 0) -> pd.DataFrame 
             "SR hi": 100 * np.percentile(b_sr[:, j], hi),
             "paper SR (%)": paper_sr,
             "dSR (%)": 100 * dsr[j],
-            "dSR lo": 100 * np.percentile(b_dsr[:, j], lo),
-            "dSR hi": 100 * np.percentile(b_dsr[:, j], hi),
+            "dSR lo": 100 * basic(dsr[j], b_dsr[:, j], 0.0)[0],
+            "dSR hi": 100 * basic(dsr[j], b_dsr[:, j], 0.0)[1],
             "paper dSR (%)": paper_dsr,
         }
         if j:
             c = paired.compare(pooled[j], pooled[0])
             dd = b_dsr[:, j] - b_dsr[:, 0]
+            d_point = dsr[j] - dsr[0]
+            d_lo, d_hi = basic(d_point, dd)
             row.update({
                 "SR - DV": 100 * (sr[j] - sr[0]),
                 "SR - DV lo": 100 * np.percentile(b_sr[:, j] - b_sr[:, 0], lo),
                 "SR - DV hi": 100 * np.percentile(b_sr[:, j] - b_sr[:, 0], hi),
                 "p McNemar": c["p_mcnemar"],
-                "dSR - DV": 100 * (dsr[j] - dsr[0]),
-                "dSR - DV lo": 100 * np.percentile(dd, lo),
-                "dSR - DV hi": 100 * np.percentile(dd, hi),
-                "p dSR (bootstrap)": min(1.0, 2 * min(np.mean(dd <= 0), np.mean(dd >= 0))),
+                "dSR - DV": 100 * d_point,
+                "dSR - DV lo": 100 * d_lo,
+                "dSR - DV hi": 100 * d_hi,
+                "p dSR (bootstrap)": float(np.mean(np.abs(dd - dd.mean()) >= abs(d_point) - 1e-12)),
             })  # fmt: skip
         rows.append(row)
     return pd.DataFrame(rows)

@@ -190,7 +190,9 @@ def _headline(ev):
         f"Mean over the {int(t['scenes'].iloc[0])} scenes (worlds, the maze per wall layout) of "
         "each system's mean SR over the obstacle levels, and of its dSR (max - min SR over the "
         "levels), in %. lo / hi: 95 % paired bootstrap intervals (seeds resampled within each "
-        "cell, every system on the same problems). SR - DV and dSR - DV: the differences from "
+        "cell, every system on the same problems; for dSR, whose resampled max - min is "
+        "biased up, the union of the percentile and basic intervals). SR - DV and dSR - DV: "
+        "the differences from "
         "egoTEB with their bootstrap intervals; p McNemar: exact test on all pooled pairs; "
         "p dSR: two-sided bootstrap. Paper: SR 85.2 -> 96.3 %, dSR 19.5 -> 3.5 % (7D), dSR 6 % "
         f"(2D). The 2D NavTuner here is {t['tuner'].iloc[1] if len(t) > 1 else '-'}.",
@@ -349,7 +351,8 @@ def _paired(ev):
         "Bonett-Price interval for paired proportions; p_mcnemar: exact McNemar test on the "
         "discordant pairs (tuner_only, dv_only); mdd: the smallest difference these pairs "
         "detect with 80 % power at alpha 0.05, given their discordance. An interval around 0 "
-        "is evidence of 'no difference' only as far as mdd is small.",
+        "is evidence of 'no difference' only as far as mdd is small. The figure shows every "
+        f"row up to {figures.FOREST_MAX_ROWS}, else the pooled ('all') rows; the table has all.",
         figure="paired_vs_dv",
         tables=[Table("paired_vs_dv", "Paired vs DV", t, 3)],
     )

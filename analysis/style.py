@@ -35,7 +35,7 @@ TUNERS: dict[str, TunerStyle] = {
     "regressor_cnn": TunerStyle("Regressor CNN", "#006d2c", "^", "-", "Reg CNN"),
     "dqn_2d_scratch": TunerStyle("2D-DQN scratch", "#d62728", "o", "-", "DQN Sc"),
     "dqn_2d_warm": TunerStyle("2D-DQN warm start", "#ff7f0e", "o", "-", "DQN WS"),
-    "dqn_2d_long": TunerStyle("2D-DQN 4000", "#a50f15", "o", "--", "DQN 4k"),
+    "dqn_2d_long": TunerStyle("2D-DQN, 7D budget", "#a50f15", "o", "--", "DQN 2D-L"),
     "dqn_7d": TunerStyle("7D-DQN", "#7b3294", "*", "-", "7D-DQN"),
 }
 
@@ -44,7 +44,7 @@ SYSTEM_LABELS = {
     "fixed": "egoTEB",
     "dqn_2d_scratch": "2D NavTuner",
     "dqn_2d_warm": "2D NavTuner (warm)",
-    "dqn_2d_long": "2D NavTuner (4000)",
+    "dqn_2d_long": "2D NavTuner (7D budget)",
     "dqn_7d": "7D NavTuner",
 }
 
