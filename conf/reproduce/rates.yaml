@@ -1,29 +1,32 @@
 # Reference rates for `navtuner reproduce --plan`, used only where this machine
-# has measured nothing yet (every finished unit of a study records its own rate
-# in <study>/reproduce.json, and those win). Seconds per unit, measured on a
-# 2-core machine:
+# has measured nothing yet: every unit a study finishes records its own rates in
+# <study>/reproduce.json, and those win. Seconds per unit:
 #   collect@T, greedy@T, evaluate:WORLD@T: worker-seconds per episode (time limit T s)
-#   dqn:SPACE@T: seconds per training rollout (2 actors)
+#   dqn:SPACE@T: seconds per training rollout (2 actors and the learner)
 #   supervised:ARCH: seconds per (epoch x collection episode) of samples
 #   report: seconds per report
+# Measured by `navtuner reproduce --scale quick` on a 2-core machine,
+# 2026-12-17 (docs/results/quick/reproduce.json); the smoke keys (@20, @30,
+# @40) by --scale smoke on the same machine under load, where pool start-up
+# dominates (its first unit also compiled the kernels, left out here).
 rates:
-  collect@600: 0.44
-  collect@20: 0.3
-  greedy@600: 1.0
-  greedy@30: 0.5
-  dqn:2d@600: 0.8
-  dqn:7d@600: 0.8
-  dqn:2d@30: 0.5
-  dqn:7d@30: 0.5
+  collect@600: 0.62
+  collect@20: 2.0
+  greedy@600: 0.62
+  greedy@30: 2.0
+  dqn:2d@600: 0.36
+  dqn:7d@600: 0.51
+  dqn:2d@30: 2.5
+  dqn:7d@30: 2.5
   supervised:linear: 0.0005
-  supervised:mlp: 0.001
+  supervised:mlp: 0.00074
   supervised:cnn: 0.005
-  evaluate:maze@300: 1.0
-  evaluate:campus@300: 1.0
-  evaluate:sector@300: 1.0
-  evaluate:office@300: 1.0
-  evaluate:maze@40: 0.5
-  evaluate:campus@40: 0.5
-  evaluate:sector@40: 0.5
-  evaluate:office@40: 0.5
-  report: 60
+  evaluate:maze@300: 0.59
+  evaluate:campus@300: 0.41
+  evaluate:sector@300: 0.40
+  evaluate:office@300: 0.71
+  evaluate:maze@40: 1.2
+  evaluate:campus@40: 1.2
+  evaluate:sector@40: 1.2
+  evaluate:office@40: 1.2
+  report: 16
