@@ -37,6 +37,9 @@ def interrupt_when(args: list[str], ready, timeout: float = 300.0) -> tuple[int,
         [sys.executable, "-c", "from navtuner_cli.cli import main; main()", *args],
         env=_env(),
         start_new_session=True,
+        # A shell's background job inherits SIGINT ignored, and so would the command
+        # (Python keeps an ignored SIGINT ignored): give it a terminal's default.
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
