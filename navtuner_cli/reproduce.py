@@ -392,14 +392,14 @@ def projection(study: Study, workers: Sequence[int] = WORKERS, runs: Path | None
     stages = []
     total, serial = 0.0, 0.0
     parallel_cpu = 0.0  # seconds of one worker, over the episode stages
-    sources: dict[str, str] = {}
+    used: dict[str, tuple[float, str]] = {}  # rate key -> (seconds per unit, source)
     for stage in STAGES:
         units = [u for u in study.units if u.stage == stage]
         s = 0.0
         for u in units:
             for c in u.costs:
                 r, src = _rate_of(c.key, table)
-                sources[c.key] = src
+                used[c.key] = (r, src)
                 s += r * c.amount / (local if c.parallel else 1)
                 if c.parallel:
                     parallel_cpu += r * c.amount
@@ -419,9 +419,8 @@ def projection(study: Study, workers: Sequence[int] = WORKERS, runs: Path | None
         "local_workers": local,
         "projected_s_per_workers": {str(n): round(serial + parallel_cpu / n, 1) for n in workers},
         "rates": {
-            k: {"s_per_unit": round(table[k]["rate"], 4) if k in table else None, "source": v}
-            for k, v in sorted(sources.items())
-        },  # fmt: skip
+            k: {"s_per_unit": round(r, 4), "source": src} for k, (r, src) in sorted(used.items())
+        },
     }
 
 

@@ -161,7 +161,7 @@ def test_measured_rates_replace_the_reference_and_scale_with_workers(tmp_path):
     runs = tmp_path / "runs"
     study = R.plan("paper", runs / "paper", [f"paths.runs_dir={runs}"])
     before = R.projection(study, (1, 2))
-    assert all(v["source"] == "reference" for v in before["rates"].values())
+    assert all(v["source"].startswith("reference") for v in before["rates"].values())
     old = runs / "reproduce_quick"
     old.mkdir(parents=True)
     # 100 maze evaluation episodes took 50 s on 2 workers: 1 worker-second each.
@@ -181,6 +181,19 @@ def test_measured_rates_replace_the_reference_and_scale_with_workers(tmp_path):
         for u in study.units for c in u.costs if c.parallel and c.key != "evaluate:maze@300"
     )  # fmt: skip
     assert one - two == pytest.approx((maze_eps * 1.0 + others) / 2, rel=1e-3)
+
+
+def test_a_rate_scaled_from_another_time_limit_is_shown_as_used(tmp_path, monkeypatch):
+    runs = tmp_path / "runs"
+    study = R.plan("paper", runs / "paper", [f"paths.runs_dir={runs}"])
+    table = R.rates(runs)
+    # Only a rate at half the time limit: projected at twice its seconds per episode.
+    del table["evaluate:maze@300"]
+    table["evaluate:maze@150"] = {"rate": 0.25, "amount": 0.0, "source": "reference"}
+    monkeypatch.setattr(R, "rates", lambda runs: table)
+    rate = R.projection(study, (1,))["rates"]["evaluate:maze@300"]
+    assert rate["s_per_unit"] == pytest.approx(0.5)
+    assert rate["source"] == "reference (scaled from evaluate:maze@150)"
 
 
 def _stand_ins(monkeypatch, calls, fail_at=None):
