@@ -516,10 +516,12 @@ def _static_search(df, run_dirs, notes):
     from analysis import static
     from navtuner_cli import staticbest
 
-    # Held-out comparison: every tuner against DV and BV on the seeds both ran.
     pairs = []
     if "static" in set(df["tuner_kind"].dropna()):
-        for baseline in ("fixed", "oracle"):
+        # Every tuner against DV and BV, and against each static setting: an online
+        # tuner is worth its cost only if it beats the best fixed setting too.
+        statics = sorted(set(df.loc[df["tuner_kind"] == "static", "tuner"].dropna()))
+        for baseline in ("fixed", "oracle", *statics):
             try:
                 frame = static.paired(df, baseline)
             except ValueError:

@@ -121,9 +121,13 @@ def paired(df: pd.DataFrame, baseline: str = "fixed") -> pd.DataFrame:
     95 % interval, the discordant counts (b: only the baseline succeeded, c: only
     the tuner) and the exact McNemar p, all from `analysis.paired.compare`.
     """
+    from analysis.metrics import defaults_mask
     from analysis.paired import compare
 
     d = df[df["status"] == "done"].copy()
+    # A fixed tuner set off the defaults is a parameter sweep, not DV: pairing it
+    # under the same name would mix its outcomes into DV's.
+    d = d[(d["tuner_kind"] != "fixed") | defaults_mask(d)]
     d["uniform_rho"] = np.where(d["placement"] == "uniform", d["rho"], np.nan)
     d["ok"] = d["outcome"] == "success"
     keys = [k if k != "rho" else "uniform_rho" for k in PAIR_KEYS]

@@ -31,9 +31,14 @@ def test_report_draws_the_search_and_pairs_static_with_dv(tmp_path):
                 "sweep.seed_start=100000", "obstacles.fraction=1.0"]  # fmt: skip
     run_sweep([*held_out, "sweep.name=dv", "tuner=fixed"], quiet=True)
     run_sweep([*held_out, "sweep.name=st", "tuner=static"], quiet=True)
-    rep = report.build([runs / "static", runs / "dv", runs / "st"], out=tmp_path / "report")
+    # A fixed tuner off the defaults on the same seeds: a parameter sweep, not DV.
+    run_sweep([*held_out, "sweep.name=off", "tuner=fixed", "tuner.params.max_depth=1.5"], quiet=True)
+    dirs = [runs / "static", runs / "off", runs / "dv", runs / "st"]
+    rep = report.build(dirs, out=tmp_path / "report")
     names = {p.name for p in rep.files}
-    assert {"static_search.png", "static_best.csv", "static_paired_vs_fixed.csv"} <= names
+    want = {"static_search.png", "static_best.csv", "static_paired_vs_fixed.csv",
+            "static_paired_vs_static.csv"}  # fmt: skip
+    assert want <= names
     pairs = pd.read_csv(tmp_path / "report" / "static_paired_vs_fixed.csv")
     (row,) = pairs.to_dict("records")
     assert row["tuner"] == "static" and row["pairs"] == 12
@@ -49,4 +54,9 @@ def test_report_draws_the_search_and_pairs_static_with_dv(tmp_path):
     c = sum(ok["st"][s] and not ok["dv"][s] for s in ok["dv"])
     assert (row["b (only baseline)"], row["c (only tuner)"]) == (b, c)
     assert row["diff (points)"] == pytest.approx(100 * (c - b) / 12)
+    # The same pairs seen from the static setting: DV against it, b and c swapped.
+    vs = pd.read_csv(tmp_path / "report" / "static_paired_vs_static.csv")
+    (dv_row,) = vs.to_dict("records")
+    assert dv_row["tuner"] == "fixed" and dv_row["pairs"] == 12
+    assert (dv_row["b (only baseline)"], dv_row["c (only tuner)"]) == (c, b)
     assert "static" in (tmp_path / "report" / "index.md").read_text()
