@@ -81,13 +81,16 @@ def _cells(d: pd.DataFrame, names: list[str]):
 
 def _summaries(srs: dict, scenes: list[str]) -> tuple[np.ndarray, np.ndarray]:
     """Mean over scenes of (mean SR over levels) and of (max - min SR over levels);
-    `srs[(scene, fraction)]` is (..., systems)."""
+    `srs[(scene, fraction)]` is (..., systems). A scene with one level (an unfinished
+    evaluation) has no spread: it counts in the mean SR only, as in metrics.delta_sr."""
     mean_sr, dsr = [], []
     for scene in scenes:
         levels = np.stack([v for (s, _), v in srs.items() if s == scene], axis=-1)
         mean_sr.append(levels.mean(axis=-1))
-        dsr.append(levels.max(axis=-1) - levels.min(axis=-1))
-    return np.mean(mean_sr, axis=0), np.mean(dsr, axis=0)
+        if levels.shape[-1] > 1:
+            dsr.append(levels.max(axis=-1) - levels.min(axis=-1))
+    spread = np.mean(dsr, axis=0) if dsr else np.full_like(mean_sr[0], np.nan)
+    return np.mean(mean_sr, axis=0), spread
 
 
 def headline(ev: pd.DataFrame, boot: int = BOOT, seed: int = 0) -> pd.DataFrame | None:

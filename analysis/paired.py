@@ -75,7 +75,8 @@ def detectable_difference(n: int, discordant: float, alpha: float = 0.05, power:
     def needed(d):
         return (za * math.sqrt(psi) + zb * math.sqrt(max(psi - d * d, 0.0))) ** 2 / (d * d)
 
-    lo, hi = 1e-6, math.sqrt(psi)
+    # |p1 - p2| = |b - c| / n cannot exceed the discordant share (b + c) / n.
+    lo, hi = 1e-6, psi
     if needed(hi) > n:  # not even the largest difference this discordance allows
         return math.nan
     for _ in range(60):

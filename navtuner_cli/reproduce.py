@@ -41,8 +41,17 @@ SUPERVISED_PRESETS = (
     "regressor_linear", "regressor_mlp", "regressor_cnn",
 )  # fmt: skip
 STATE_VERSION = 1
-# Tuner kinds whose files (best values, models) the study itself makes.
-_MADE_HERE = ("fixed", "oracle", "classifier", "regressor", "dqn")
+# Tuner kinds whose files (best values) the study itself makes whatever the preset;
+# the learned kinds' files it makes only for the presets it trains.
+_MADE_HERE = ("fixed", "oracle")
+_LEARNED = ("classifier", "regressor", "dqn")
+# What the stages set themselves: a shared override of these would change what one
+# stage means (the collection's grid, the evaluation's scenes, levels and seeds).
+_OWNED_PREFIXES = ("tuner", "sweep", "collect", "world", "seed")
+_OWNED_KEYS = (
+    "obstacles.rho", "obstacles.count", "obstacles.fraction", "obstacles.placement",
+    "obstacles.types",
+)  # fmt: skip
 
 
 # --------------------------------------------------------------------------- plan
@@ -126,7 +135,7 @@ def plan(
     extra_tuners: Sequence[str] = (),
 ) -> Study:
     """Read the scale, compose and check every stage's config; writes nothing."""
-    from navtuner_cli.config import compose, runs_dir, to_object
+    from navtuner_cli.config import compose, owned_override, runs_dir, to_object
     from navtuner_cli.learn.collect import collect_settings
     from navtuner_cli.tuners.registry import check_spec
 
@@ -134,13 +143,12 @@ def plan(
     data = _load_yaml(path)
     where = f"{path.name}:"
     overrides = list(overrides)
-    for ov in overrides:
-        key = ov.split("=", 1)[0].lstrip("+~")
-        if key.split(".", 1)[0] in {"tuner", "sweep", "collect"} or key == "world":
-            raise NavTunerError(
-                f"reproduce sets {key} itself per stage (the scale's config); pass only "
-                "settings every stage shares, such as executor=dask or executor.n_jobs=4"
-            )
+    key = owned_override(overrides, _OWNED_PREFIXES, _OWNED_KEYS)
+    if key is not None:
+        raise NavTunerError(
+            f"reproduce sets {key} itself per stage (the scale's config); pass only "
+            "settings every stage shares, such as executor=dask or executor.n_jobs=4"
+        )
     base = compose(overrides)  # the user's overrides alone: a bad one fails here, once
     if out is None:
         out = runs_dir(base) / f"reproduce_{scale}"
@@ -153,9 +161,10 @@ def plan(
     cfg = compose([*overrides, *col])
     s = collect_settings(cfg)
     n_col = len(s["rhos"]) * int(s["runs"]) * sum(len(s["bins"][p]) for p in s["parameters"])
+    col_timeout = s["timeout"] if s["timeout"] is not None else float(cfg.episode.timeout)
     collect_sel = [o for o in col if o.split("=", 1)[0].lstrip("+~").split(".")[0] == "collect"]
     units.append(Unit("collect", "collect", col, episodes=n_col,
-                      costs=[Cost(f"collect@{s['timeout']:g}", n_col, True)],
+                      costs=[Cost(f"collect@{col_timeout:g}", n_col, True)],
                       info={"name": s["name"], "runs": int(s["runs"])}))  # fmt: skip
 
     # 2. supervised: the six presets on the collection's samples
@@ -212,6 +221,7 @@ def plan(
     from navtuner_cli.experiment.grid import format_value
 
     axes = format_value({"obstacles.fraction": [float(x) for x in levels], "tuner": tuners})
+    trained = set(checked)  # the supervised and DQN presets of stages 2 and 3
     seeds_of: dict[str, int] = {}
     for scene, sc in scenes.items():
         if not isinstance(sc, dict):
@@ -225,6 +235,12 @@ def plan(
         for tname in tuners:  # every other tuner preset exists and is well formed (once)
             if tname not in checked:
                 t = check_spec(to_object(compose([*overrides, *ovs, f"tuner={tname}"])).tuner)
+                if t.kind in _LEARNED:
+                    raise NavTunerError(
+                        f"tuner {tname} ({t.kind}) is not one the study trains: reproduce "
+                        f"evaluates its own {t.kind} tuners ({', '.join(sorted(trained))}); "
+                        "--tuner adds presets of other kinds, such as static"
+                    )
                 if t.kind not in _MADE_HERE:  # the study copies in the file it reads
                     inputs.update(_tuner_inputs(t, tname, runs_dir(base)))
                 checked.add(tname)
@@ -269,8 +285,12 @@ def _check_seed_ranges(start: int, n: int, collect: dict, units: list[Unit], bas
     used = [
         ("collection", int(collect["seed_start"]), int(collect["runs"])),
         ("DQN training", TRAIN_SEED_BASE, TRAIN_SEED_BASE),
-        ("static search", int(base.static.seed_start), int(base.static.seeds)),
     ]
+    seeds = base.static.seeds
+    if isinstance(seeds, int):  # a count from static.seed_start, or a list of seeds
+        used.append(("static search", int(base.static.seed_start), seeds))
+    else:
+        used += [("static search", int(x), 1) for x in seeds]
     for u in units:
         if u.stage == "dqn":
             used.append((f"{u.name} greedy evaluation", *u.info["greedy_seeds"]))
@@ -306,8 +326,16 @@ def _write_state(out: Path, state: dict) -> None:
 
 
 def check_resumable(study: Study) -> dict | None:
-    """The existing state of `study.out`, refused when it holds another study."""
-    return _check_folder(study.out, study.scale, study.overrides)
+    """The existing state of `study.out`, refused when it holds another study: another
+    scale, other overrides or another set of evaluated tuners (--tuner)."""
+    state = _check_folder(study.out, study.scale, study.overrides)
+    tuners = study.evaluation["tuners"]
+    if state is not None and state.get("tuners", tuners) != tuners:
+        raise NavTunerError(
+            f"{study.out} evaluates the tuners {state['tuners']}, now {tuners}: "
+            "use the same --tuner options or another --out"
+        )
+    return state
 
 
 def _check_folder(out: Path, scale: str, overrides: list[str]) -> dict | None:
@@ -461,6 +489,7 @@ def run(
             "version": STATE_VERSION,
             "scale": study.scale,
             "overrides": study.overrides,
+            "tuners": study.evaluation["tuners"],
             "created": _now(),
             "units": {},
         }
@@ -538,12 +567,13 @@ def _run_collect(study: Study, unit: Unit, quiet: bool, command: str):
     from navtuner_cli.learn.collect import execute_collect, plan_collect
 
     t0 = time.perf_counter()
-    p = plan_collect(study.stage_overrides(unit))
+    p = plan_collect(study.stage_overrides(unit), retry_errors=True)
     todo = sum(len(sw.todo) for _, sw in p.sweeps)
     rep = execute_collect(p, quiet=quiet, command=command)
     wall = time.perf_counter() - t0
     c = unit.costs[0]
     measured = [_measure(c.key, todo, wall, _local_jobs(study))] if todo else []
+    _check_errors(rep.errors, unit, rep.run_dir)
     return rep.summary(), measured
 
 
@@ -598,18 +628,24 @@ def _run_evaluate(study: Study, unit: Unit, quiet: bool, command: str):
     from navtuner_cli.experiment.sweep import execute, plan_sweep
 
     t0 = time.perf_counter()
-    p = plan_sweep(study.stage_overrides(unit))
+    p = plan_sweep(study.stage_overrides(unit), retry_errors=True)
     todo = len(p.todo)
     rep = execute(p, quiet=quiet, command=command)
     wall = time.perf_counter() - t0
     c = unit.costs[0]
     measured = [_measure(c.key, todo, wall, _local_jobs(study))] if todo else []
-    if rep.errors:
-        raise NavTunerError(
-            f"{rep.errors} episodes of {unit.name} raised (tracebacks in {rep.run_dir}/sweep.log); "
-            "fix the cause and rerun: finished episodes are kept"
-        )
+    _check_errors(rep.errors, unit, rep.run_dir)
     return rep.summary(), measured
+
+
+def _check_errors(errors: int, unit: Unit, where) -> None:
+    """A unit with episodes that raised is not finished: the rerun runs them again
+    (the plans above retry errors), the finished episodes are kept."""
+    if errors:
+        raise NavTunerError(
+            f"{errors} episodes of {unit.name} raised (tracebacks in the sweep.log files under {where}); "
+            "fix the cause and rerun: finished episodes are kept, the failed ones run again"
+        )
 
 
 def _run_report(study: Study, unit: Unit, quiet: bool, command: str):

@@ -53,8 +53,9 @@ def reproduce(
         typer.Option(
             "--tuner",
             "-t",
-            help="Add a tuner preset to the evaluation (repeatable), e.g. static (which reads "
-            "the newest static_best.json under the study folder: copy one there first).",
+            help="Add a tuner preset to the evaluation (repeatable), e.g. static (it reads "
+            "the newest static_best.json under paths.runs_dir; the study keeps a copy in "
+            "<out>/inputs/<name>/).",
         ),
     ] = None,
     workers: Annotated[

@@ -29,6 +29,7 @@ import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
+from navtuner_cli.errors import NavTunerError
 from navtuner_cli.learn.train_dqn import TRAIN_WORLD, TrainSetup, snapshots
 
 REFERENCE_AXES = {"tuner.params.max_depth": [1.5, 3.0], "tuner.params.planner_frequency": [0.5, 1.0]}
@@ -76,12 +77,19 @@ def _reference_overrides(setup: TrainSetup) -> list[str]:
 def _run(overrides, run_dir: Path, quiet: bool) -> int:
     from navtuner_cli.experiment.sweep import execute, plan_sweep
 
-    plan = plan_sweep(overrides, run_dir=run_dir)
+    # An episode that raised last time runs again: a curve point must not silently
+    # rest on fewer episodes than its neighbours.
+    plan = plan_sweep(overrides, run_dir=run_dir, retry_errors=True)
     if not plan.todo:
         if plan.executor is not None:
             plan.executor.close()
         return 0
-    execute(plan, quiet=quiet, command="navtuner train dqn (greedy evaluation)")
+    rep = execute(plan, quiet=quiet, command="navtuner train dqn (greedy evaluation)")
+    if rep.errors:
+        raise NavTunerError(
+            f"{rep.errors} greedy-evaluation episodes raised (tracebacks in "
+            f"{rep.run_dir}/sweep.log); fix the cause and rerun: finished episodes are kept"
+        )
     return len(plan.todo)
 
 

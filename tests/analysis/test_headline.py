@@ -95,3 +95,16 @@ def test_table2_paired_intervals_and_tests(tmp_path):
     diff = t.loc[("different", "dqn_2d_scratch")]
     assert diff["SR - DV"] == pytest.approx(0.0) and diff["p McNemar"] == pytest.approx(1.0)
     assert np.isnan(t.loc[("same", "fixed"), "SR - DV"])
+
+
+def test_a_scene_with_one_level_has_no_spread_and_counts_in_the_mean_sr_only():
+    from analysis.headline import _summaries
+
+    srs = {
+        ("maze", 0.0): np.array([1.0, 0.9]),
+        ("maze", 1.0): np.array([0.6, 0.8]),
+        ("office", 0.5): np.array([0.5, 0.5]),  # an unfinished scene: one level
+    }
+    sr, dsr = _summaries(srs, ["maze", "office"])
+    np.testing.assert_allclose(sr, [(0.8 + 0.5) / 2, (0.85 + 0.5) / 2])
+    np.testing.assert_allclose(dsr, [0.4, 0.1])  # the maze's spread alone, not halved by 0

@@ -54,6 +54,10 @@ def test_detectable_difference_inverts_the_sample_size():
     assert paired.detectable_difference(1000, 0.3) < paired.detectable_difference(250, 0.3)
     assert paired.detectable_difference(500, 0.1) < paired.detectable_difference(500, 0.4)
     assert math.isnan(paired.detectable_difference(100, 0.0))
+    # Never more than the discordant share: |b - c| / n <= (b + c) / n.
+    for n, psi in ((20, 0.10), (28, 0.071), (8, 0.5), (500, 0.3)):
+        d = paired.detectable_difference(n, psi)
+        assert math.isnan(d) or d <= psi + 1e-9
 
 
 def test_paired_vs_dv_by_hand(eval_run):

@@ -116,6 +116,10 @@ def test_text_plan_names_every_stage(tmp_path, capsys):
         (["--plan", "executor.n_jobs=-1"], "executor.n_jobs"),
         (["--plan", "tuner=fixed"], "reproduce sets tuner itself"),
         (["--plan", "sweep.seeds=3"], "reproduce sets sweep.seeds itself"),
+        (["--plan", "seed=1"], "reproduce sets seed itself"),
+        (["--plan", "world.layout=1"], "reproduce sets world.layout itself"),
+        (["--plan", "obstacles.rho=0.75"], "reproduce sets obstacles.rho itself"),
+        (["--plan", "--tuner", "dqn"], "tuner dqn (dqn) is not one the study trains"),
         (["--plan", "--workers", "0"], "--workers takes positive integers"),
         (["--plan", "--tuner", "nosuchtuner"], "nosuchtuner"),
     ],
@@ -228,6 +232,40 @@ def test_units_run_once_and_an_interrupted_study_resumes_at_the_unit(tmp_path, m
     calls.clear()
     results = R.run(study, say=lambda s: None)
     assert calls == [] and all(r.skipped for r in results)  # nothing new: not even the report
+
+
+def test_a_study_resumed_with_other_tuners_is_refused(tmp_path, monkeypatch):
+    runs = tmp_path / "runs"
+    (runs / "search").mkdir(parents=True)
+    (runs / "search" / "static_best.json").write_text("{}")
+    ovs = [f"paths.runs_dir={runs}"]
+    study = R.plan("smoke", tmp_path / "s", ovs)
+    calls: list[str] = []
+    _stand_ins(monkeypatch, calls, fail_at="report")
+    with pytest.raises(KeyboardInterrupt):
+        R.run(study, say=lambda s: None)
+    with pytest.raises(NavTunerError, match=r"evaluates the tuners .*use the same --tuner"):
+        R.run(R.plan("smoke", tmp_path / "s", ovs, ["static"]), say=lambda s: None)
+
+
+def test_failed_episodes_leave_the_unit_unfinished_and_run_again(tmp_path, monkeypatch):
+    from types import SimpleNamespace
+
+    from navtuner_cli.experiment import sweep
+
+    study = R.plan("smoke", tmp_path / "s")
+    unit = next(u for u in study.units if u.stage == "evaluate")
+    seen = []
+
+    def plan_sweep(overrides, **kw):
+        seen.append(kw.get("retry_errors"))
+        return SimpleNamespace(todo=[1, 2])
+
+    monkeypatch.setattr(sweep, "plan_sweep", plan_sweep)
+    monkeypatch.setattr(sweep, "execute", lambda p, **kw: SimpleNamespace(errors=1, run_dir="d"))
+    with pytest.raises(NavTunerError, match="1 episodes of evaluate/.* the failed ones run again"):
+        R._run_evaluate(study, unit, True, "cmd")
+    assert seen == [True]  # the rerun retries what raised
 
 
 @pytest.mark.slow
