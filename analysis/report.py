@@ -532,6 +532,7 @@ def _static_search(df, run_dirs, notes):
                       "tuner; exact McNemar p; 95 % Wald interval on the paired difference.")
             )  # fmt: skip
     files = loading.find_files(run_dirs, staticbest.FILENAME)
+    entries, frames, sources = [], [], []
     for path in files:
         try:
             table = staticbest.read(path)
@@ -539,20 +540,28 @@ def _static_search(df, run_dirs, notes):
         except (NavTunerError, OSError, ValueError) as exc:
             notes.append(f"Static search: skipped {path}: {exc}")
             continue
+        if len(files) > 1:  # several searches: name each study by its search too
+            name = table.get("name") or path.parent.name
+            table = {**table, "entries": [{**e, "study": f"{name}/{e['study']}"}
+                                          for e in table["entries"]]}  # fmt: skip
+            trials = trials.assign(study=[f"{name}/{x}" for x in trials["study"]])
+        entries += table["entries"]
+        frames.append(trials)
+        sources.append(str(path))
+    if entries:
+        table, trials = {"entries": entries}, pd.concat(frames, ignore_index=True)
         item = Item(
             "static",
             "Best static parameters (Bayesian optimisation)",
-            f"Source: {path}. Left: success rate of every trial on the training seeds, the "
-            "best so far (SPL breaks ties) and DV; right: PED-ANOVA importance of each "
-            "parameter (optuna's measure of how much it decides reaching the best 10 % of "
+            f"Source: {', '.join(sources)}. Left: success rate of every trial on the training "
+            "seeds, the best so far (SPL breaks ties) and DV; right: PED-ANOVA importance of "
+            "each parameter (optuna's measure of how much it decides reaching the best 10 % of "
             "trials).",
             figure="static_search",
             tables=[Table("static_best", "Best static settings", static.best_table(table), 3)]
             + pairs,
         )
-        if len(files) > 1:
-            notes.append(f"Static search: several static_best.json found; drew {path}")
-        return item, lambda table=table, trials=trials: static.search_figure(table, trials)
+        return item, lambda: static.search_figure(table, trials)
     if pairs:
         caption = "Static tuners against the baselines on the same seeds."
         return Item("static", "Best static parameters, held out", caption, tables=pairs), None

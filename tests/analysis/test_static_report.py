@@ -60,3 +60,18 @@ def test_report_draws_the_search_and_pairs_static_with_dv(tmp_path):
     assert dv_row["tuner"] == "fixed" and dv_row["pairs"] == 12
     assert (dv_row["b (only baseline)"], dv_row["c (only tuner)"]) == (c, b)
     assert "static" in (tmp_path / "report" / "index.md").read_text()
+
+
+def test_several_searches_are_drawn_together_each_study_named_by_its_search(tmp_path):
+    runs = tmp_path / "runs"
+    common = [f"paths.runs_dir={runs}", "executor.n_jobs=1",
+              "static.episode_fn=static_episodes:landscape", "static.trials=2",
+              "static.batch=2", "static.seeds=2"]  # fmt: skip
+    run_static([*common, "static.name=s_u075", "obstacles.rho=0.75"], quiet=True)
+    run_static([*common, "static.name=s_nu", "obstacles.placement=nonuniform"], quiet=True)
+    rep = report.build([runs / "s_u075", runs / "s_nu"], out=tmp_path / "report")
+    assert "static_search.png" in {p.name for p in rep.files}
+    best = pd.read_csv(tmp_path / "report" / "static_best.csv")
+    assert sorted(best["study"]) == ["s_nu/maze_f1", "s_u075/maze_f1"]
+    assert sorted(best["placement"]) == ["nonuniform", "uniform rho 0.75"]
+    assert not any("several static_best.json" in n for n in rep.notes)
