@@ -462,8 +462,12 @@ def headline(t: pd.DataFrame):
                    hatch="///", label="paper")  # fmt: skip
             tops = ours + err[1]  # the labels sit above the error bars
             for xi, v, top in zip(x - 0.2, ours, tops, strict=True):
-                ax.annotate(f"{v:.1f}", (xi, top), xytext=(0, 2), textcoords="offset points",
-                            ha="center", fontsize=6)  # fmt: skip
+                if np.isfinite(v):
+                    ax.annotate(f"{v:.1f}", (xi, top), xytext=(0, 2), textcoords="offset points",
+                                ha="center", fontsize=6)  # fmt: skip
+            if not np.isfinite(ours).any():  # dSR of worlds run at one level only
+                ax.text(0.5, 0.5, "needs 2+ levels per world", transform=ax.transAxes,
+                        ha="center", va="center", fontsize=7)  # fmt: skip
             for xi, v in zip(x[ok] + 0.2, paper[ok], strict=True):
                 ax.annotate(f"{v:.1f}", (xi, v), xytext=(0, 2), textcoords="offset points",
                             ha="center", fontsize=6)  # fmt: skip
@@ -471,7 +475,8 @@ def headline(t: pd.DataFrame):
                 x, [s.replace(" NavTuner", "\nNavTuner") for s in t["system"]], fontsize=7
             )
             ax.set_title(title, fontsize=8)
-            ax.set_ylim(0, 1.12 * max(np.nanmax(tops), np.nanmax(np.append(paper, 0.0)), 1.0))
+            ax.set_ylim(0, 1.12 * max(np.nanmax(np.append(tops, 0.0)),
+                                      np.nanmax(np.append(paper, 0.0)), 1.0))  # fmt: skip
         handles, labels = axes[0].get_legend_handles_labels()
         _legend(fig, handles, labels)
     return fig

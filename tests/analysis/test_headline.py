@@ -108,3 +108,15 @@ def test_a_scene_with_one_level_has_no_spread_and_counts_in_the_mean_sr_only():
     sr, dsr = _summaries(srs, ["maze", "office"])
     np.testing.assert_allclose(sr, [(0.8 + 0.5) / 2, (0.85 + 0.5) / 2])
     np.testing.assert_allclose(dsr, [0.4, 0.1])  # the maze's spread alone, not halved by 0
+
+
+def test_one_level_per_world_gives_a_headline_without_dsr_and_a_figure(tmp_path):
+    from analysis import figures
+
+    one_level = [e for e in _episodes() if e[1].obstacles.fraction == 1.0]
+    ev = metrics.evaluation_rows(analysis.load([write_run(tmp_path / "one", one_level)]))
+    t = headline.headline(ev, boot=100).set_index("system")
+    assert t.loc["egoTEB (DV)", "SR (%)"] == pytest.approx((40 + 80) / 2)
+    assert np.isnan(t["dSR (%)"]).all()
+    fig = figures.headline(t.reset_index())  # drawn, the dSR panel says why it is empty
+    assert "needs 2+ levels per world" in [x.get_text() for x in fig.axes[1].texts]
