@@ -74,6 +74,7 @@ class StaticSpec:
     worlds: list[str] = field(default_factory=lambda: ["maze"])
     levels: list[float] = field(default_factory=lambda: [1.0])  # obstacle fractions
     sampler_seed: int = 0  # TPE sampler seed
+    startup: int | None = None  # random trials before TPE models; null: min(10, trials // 3)
     timeout: float | None = None  # episode time limit [s]; null: episode.timeout
     episode_fn: str = "navtuner_cli.experiment.episode:run_episode"  # module:function
 

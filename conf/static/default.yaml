@@ -15,5 +15,6 @@ per: level
 worlds: [maze]
 levels: [1.0]
 sampler_seed: 0
+startup: null  # random trials before TPE models the rest; null = min(10, trials // 3)
 timeout: null  # [s]; null = episode.timeout
 episode_fn: navtuner_cli.experiment.episode:run_episode

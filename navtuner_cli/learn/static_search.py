@@ -83,6 +83,9 @@ def static_settings(cfg) -> dict:
     for key, low in (("trials", 1), ("batch", 1)):
         if not _is_int(c[key]) or c[key] < low:
             raise NavTunerError(f"static.{key} must be an integer >= {low}, got {c[key]!r}")
+    startup = c.get("startup")
+    if startup is not None and (not _is_int(startup) or startup < 1):
+        raise NavTunerError(f"static.startup must be an integer >= 1 or null, got {startup!r}")
     if not _is_int(c["seed_start"]) or c["seed_start"] < 0:
         raise NavTunerError(f"static.seed_start must be an integer >= 0, got {c['seed_start']!r}")
     seeds = c["seeds"]
@@ -139,6 +142,7 @@ def static_settings(cfg) -> dict:
         "per": c["per"],
         "cells": cells,
         "sampler_seed": int(c["sampler_seed"]),
+        "startup": int(startup) if startup is not None else min(10, max(2, c["trials"] // 3)),
         "timeout": None if timeout is None else float(timeout),
         "episode_fn": str(c["episode_fn"]),
     }
@@ -374,7 +378,7 @@ def _sampler(s: dict, done: int):
         seed=s["sampler_seed"] + done,
         multivariate=True,
         constant_liar=True,
-        n_startup_trials=min(10, max(2, s["trials"] // 3)),
+        n_startup_trials=s["startup"],
     )
 
 

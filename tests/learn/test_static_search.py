@@ -184,6 +184,7 @@ def _cli(argv, capsys=None) -> tuple[int, str, str]:
     [
         ("static.space=3d", "static.space must be one of"),
         ("static.trials=0", "static.trials must be an integer >= 1"),
+        ("static.startup=0", "static.startup must be an integer >= 1 or null"),
         ("static.seeds=0", "static.seeds must be a count >= 1"),
         ("static.seeds=[1,1]", "static.seeds lists a seed twice"),
         ("static.per=scene", "static.per must be one of"),
@@ -217,3 +218,15 @@ def test_other_settings_under_the_same_name_are_refused_then_forced(runs, capsys
     assert code == 0, err
     table = staticbest.read(runs / "static" / "static_best.json")
     assert table["space"] == "7d" and table["entries"][0]["trials"] == 1
+
+
+def test_startup_sets_the_random_trials_before_tpe_models():
+    from navtuner_cli.config import compose
+    from navtuner_cli.learn.static_search import _sampler, static_settings
+
+    default = static_settings(compose(["static.trials=48"]))
+    assert default["startup"] == 10  # min(10, trials // 3)
+    assert static_settings(compose(["static.trials=6"]))["startup"] == 2
+    wide = static_settings(compose(["static.trials=48", "static.startup=30"]))
+    assert wide["startup"] == 30
+    assert _sampler(wide, 0)._n_startup_trials == 30
