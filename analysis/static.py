@@ -127,7 +127,8 @@ def paired(df: pd.DataFrame, baseline: str = "fixed") -> pd.DataFrame:
     d = df[df["status"] == "done"].copy()
     # A fixed tuner set off the defaults is a parameter sweep, not DV: pairing it
     # under the same name would mix its outcomes into DV's.
-    d = d[(d["tuner_kind"] != "fixed") | defaults_mask(d)]
+    if "tuner_kind" in d:  # loaded ledgers always have it (and the param.* columns)
+        d = d[(d["tuner_kind"] != "fixed") | defaults_mask(d)]
     d["uniform_rho"] = np.where(d["placement"] == "uniform", d["rho"], np.nan)
     d["ok"] = d["outcome"] == "success"
     keys = [k if k != "rho" else "uniform_rho" for k in PAIR_KEYS]
