@@ -514,6 +514,7 @@ def _rules() -> dict[str, Rule]:
         "static.worlds": Rule("list", nonempty=True),  # names: static_search.static_settings
         "static.levels": Rule("list", nonempty=True),  # fractions in [0, 1]: the same
         "static.sampler_seed": Int(),
+        "static.startup": Int(1, null=True),
         "static.timeout": Real(gt=0.0, null=True),
         "static.episode_fn": Rule("str", nonempty=True),
     }
