@@ -182,3 +182,25 @@ def test_warm_start_clones_the_best_values(tmp_path):
     allowed = {(P.bin_index("max_depth", d), P.bin_index("planner_frequency", f)) for d, f in zip(*[table["parameters"][n]["best"] for n in P.SPACE_2D], strict=True)}
     allowed.add(tuple(P.encode(P.DEFAULTS, P.SPACE_2D)))
     assert {tuple(x) for x in labels} <= allowed
+
+
+def test_greedy_episodes_that_raised_run_again_and_stop_the_curve(tmp_path, monkeypatch):
+    from types import SimpleNamespace
+
+    from navtuner_cli.errors import NavTunerError
+    from navtuner_cli.experiment import sweep
+    from navtuner_cli.learn import greedy_eval
+
+    seen = []
+
+    def plan_sweep(overrides, **kw):
+        seen.append(kw.get("retry_errors"))
+        return SimpleNamespace(todo=[1, 2, 3], executor=None)
+
+    monkeypatch.setattr(sweep, "plan_sweep", plan_sweep)
+    monkeypatch.setattr(sweep, "execute", lambda p, **kw: SimpleNamespace(errors=2, run_dir="d"))
+    with pytest.raises(NavTunerError, match="2 greedy-evaluation episodes raised"):
+        greedy_eval._run([], tmp_path, True)
+    assert seen == [True]  # a curve point does not silently rest on fewer episodes
+    monkeypatch.setattr(sweep, "execute", lambda p, **kw: SimpleNamespace(errors=0, run_dir="d"))
+    assert greedy_eval._run([], tmp_path, True) == 3
