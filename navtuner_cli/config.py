@@ -409,6 +409,7 @@ def _rules() -> dict[str, Rule]:
         "sensor.range_min": NONNEG,
         "sensor.range_max": POS,
         "sensor.clip": POS,
+        "sensor.raycast": OneOf("compiled", "pybullet"),
         **_tunable_rules(),
         "planner.min_obstacle_dist": NONNEG,
         "planner.local_rate": POS,

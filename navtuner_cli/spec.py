@@ -66,6 +66,9 @@ class SensorSpec:
     range_min: float = 0.05  # [m]
     range_max: float = 5.5  # usable range [m]; rays without a return read range_max + 1
     clip: float = 8.0  # hard clip of the sensor [m]
+    # compiled: planar rays against the solids' footprints (sim/raycast.py);
+    # pybullet: pybullet's batch ray test on the world mesh (about 10x slower).
+    raycast: str = "compiled"
 
 
 @dataclass

@@ -7,3 +7,8 @@ rays: 128
 range_min: 0.05
 range_max: 5.5
 clip: 8.0
+# compiled: the scan's rays cast in the sensor plane against the solids'
+# footprints (the same prisms pybullet holds); pybullet: pybullet's batch ray
+# test on the world mesh, about 10x slower. They agree except for rays that
+# graze a corner within about 1 mm (pybullet's triangle-edge tolerance).
+raycast: compiled

@@ -3,7 +3,10 @@
 Owns one pybullet DIRECT client per `Simulator` (every call names its
 `physicsClientId`, so simulators in one process never share state), the static
 world as one concave triangle mesh, the robot body in kinematic or dynamic mode,
-the Kinect-like planar scan and per-step contact detection.
+the Kinect-like planar scan and per-step contact detection. The scan's rays are
+cast by `sim/raycast.py` against the same solids in the sensor plane
+(`sensor.raycast=compiled`, the default) or by pybullet's ray test on the mesh
+(`sensor.raycast=pybullet`).
 
 Contact detection is exact to pybullet's cylinder-vs-mesh distance, but the
 pybullet query is skipped while the robot provably cannot touch anything: the
@@ -30,6 +33,7 @@ from navtuner_cli.sim.geometry import (
     solid_rectangles,
     world_mesh,
 )
+from navtuner_cli.sim.raycast import RayCaster
 from navtuner_cli.spec import RobotSpec, SensorSpec
 from navtuner_cli.worlds.base import World
 
@@ -177,6 +181,15 @@ class Simulator:
         self._ray_len = float(min(sensor.range_max, sensor.clip))
         self._invalid = float(sensor.range_max) + 1.0
         self._z_sensor = float(robot.sensor_height)
+        if sensor.raycast not in ("compiled", "pybullet"):
+            raise NavTunerError(
+                f"sensor.raycast must be compiled or pybullet, not {sensor.raycast!r}"
+            )
+        self._caster = (
+            RayCaster(self.rects, world.obstacles, self.scan_angles)
+            if sensor.raycast == "compiled"
+            else None
+        )
 
         self.contact_skip = bool(contact_skip)
         self.contact_queries = 0  # pybullet distance queries made (cost accounting)
@@ -459,6 +472,10 @@ class Simulator:
         No return within range_max (or a return closer than range_min, which
         the depth camera cannot resolve) reads range_max + 1.
         """
+        if self._caster is not None:
+            ranges = self._caster.cast(self._x, self._y, self._th, self._ray_len)
+            valid = (ranges >= self.sensor.range_min) & (ranges <= self.sensor.range_max)
+            return np.where(valid, ranges, self._invalid)
         c, s = math.cos(self._th), math.sin(self._th)
         L = self._ray_len
         n = len(self.scan_angles)
