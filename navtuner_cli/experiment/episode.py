@@ -11,8 +11,11 @@ Everything is rebuilt from the spec, so any process gives the same result.
 
 from __future__ import annotations
 
+import dataclasses
+import json
 import math
 import time
+from collections import OrderedDict
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -24,6 +27,7 @@ from navtuner_cli.params import Params
 from navtuner_cli.spec import EpisodeSpec
 from navtuner_cli.tuners.base import Observation, Tuner, TunerContext
 from navtuner_cli.tuners.fixed import planner_params
+from navtuner_cli.worlds.base import World
 from navtuner_cli.worlds.build import world_from_spec
 from navtuner_cli.worlds.difficulty import measure
 
@@ -32,6 +36,9 @@ PROGRESS_STEP = 0.5
 # Sim time of the episode that compiles the kernels before parallel work [s]: past the
 # first tuner call and a few global replans.
 COMPILE_EPISODE_TIME = 6.0
+# Worlds kept per process (`episode_world`): a sweep runs every tuner of a cell on
+# the same seeds, and runs the episodes of one world one after the other.
+WORLD_CACHE_SIZE = 64
 
 
 @dataclass
@@ -111,8 +118,8 @@ def simulate(
     from navtuner_cli.tuners.registry import make_tuner
 
     wall0 = time.perf_counter()
-    world = world_from_spec(spec)
-    ref_path, l_min = episode_reference(spec, world)
+    setup = episode_world(spec)
+    world, ref_path, l_min = setup.world, setup.ref_path, setup.l_min
     rng = np.random.default_rng(np.random.SeedSequence([spec.seed, 0x7E7E]))
     tuner = tuner if tuner is not None else make_tuner(spec.tuner)
     base = planner_params(spec.planner)
@@ -129,7 +136,55 @@ def simulate(
             loop.apply(new, obs)
     finally:
         loop.close()
-    return loop.episode_run(ref_path, l_min, wall0)
+    return loop.episode_run(ref_path, l_min, wall0, setup.difficulty)
+
+
+@dataclass(frozen=True)
+class WorldSetup:
+    """What an episode needs of its world before the robot moves; it depends on the
+    world, obstacle and seed fields of the spec (and the robot's radius) alone."""
+
+    world: World
+    ref_path: np.ndarray  # (K, 2) true-map shortest path, read-only
+    l_min: float  # its length [m]
+    difficulty: dict  # the world's BARN difficulty metrics along it
+
+
+_WORLDS: OrderedDict[str, WorldSetup] = OrderedDict()
+
+
+def world_key(spec: EpisodeSpec) -> str:
+    """The spec's fields that decide its world: equal keys, equal worlds."""
+    return json.dumps(
+        [dataclasses.asdict(spec.world), dataclasses.asdict(spec.obstacles), int(spec.seed),
+         float(spec.robot.radius)],
+        sort_keys=True, default=str,
+    )  # fmt: skip
+
+
+def episode_world(spec: EpisodeSpec) -> WorldSetup:
+    """The episode's world, reference path and difficulty, built once per process
+    for each world key (the last WORLD_CACHE_SIZE kept). The world is the one
+    `world_from_spec` builds, bit for bit; its arrays are made read-only, since
+    every episode of that world shares them."""
+    key = world_key(spec)
+    hit = _WORLDS.get(key)
+    if hit is not None:
+        _WORLDS.move_to_end(key)
+        return hit
+    world = world_from_spec(spec)
+    true_grid = world.occupancy(spec.world.resolution, obstacles=True)
+    ref_path, l_min = reference_path(true_grid, world.start[:2], world.goal, spec.robot.radius)
+    difficulty = measure(true_grid, ref_path).as_dict()
+    for a in (world.walls, world.holes, world.zones, world.true_walls, world.rho_regions,
+              ref_path, getattr(world.density, "data", None)):  # fmt: skip
+        if isinstance(a, np.ndarray):
+            a.setflags(write=False)
+    setup = WorldSetup(world, ref_path, float(l_min), difficulty)
+    _WORLDS[key] = setup
+    while len(_WORLDS) > WORLD_CACHE_SIZE:
+        _WORLDS.popitem(last=False)
+    return setup
 
 
 def episode_reference(spec: EpisodeSpec, world) -> tuple[np.ndarray, float]:
@@ -295,8 +350,11 @@ class EpisodeLoop:
             self.sim.close()
             self._closed = True
 
-    def episode_run(self, ref_path, l_min: float, wall0: float) -> EpisodeRun:
-        """The finished episode as an `EpisodeRun` (`wall0`: perf_counter at its start)."""
+    def episode_run(
+        self, ref_path, l_min: float, wall0: float, difficulty: dict | None = None
+    ) -> EpisodeRun:
+        """The finished episode as an `EpisodeRun` (`wall0`: perf_counter at its start;
+        `difficulty`: the world's metrics, computed here when not given)."""
         self.close()
         spec, world, nav = self.spec, self.world, self.nav
         timings = dict(self.timing)
@@ -321,7 +379,8 @@ class EpisodeLoop:
             goal=[float(v) for v in world.goal],
             obstacles_requested=int(world.requested),
             obstacles_placed=int(world.placed),
-            difficulty=world_difficulty(spec, world, ref_path),
+            difficulty=dict(difficulty) if difficulty is not None
+            else world_difficulty(spec, world, ref_path),
             param_trace=self.trace,
             path=self.path if spec.episode.record_trace else [],
             extra={"timing": timings, "replan_ms": [1e3 * d for d in nav.timers.replans]},

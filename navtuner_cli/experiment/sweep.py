@@ -160,6 +160,18 @@ def plan_sweep(
     )
 
 
+def world_order(cells: list) -> list:
+    """The cells with those of one world (`episode.world_key`) next to each other, in
+    the order each world first appears: a worker then builds a world once for all
+    the tuners and parameters run on it (`episode.episode_world`)."""
+    from navtuner_cli.experiment.episode import world_key
+
+    first: dict[str, int] = {}
+    keys = [first.setdefault(world_key(c.spec), i) for i, c in enumerate(cells)]
+    order = sorted(range(len(cells)), key=keys.__getitem__)  # stable within a world
+    return [cells[i] for i in order]
+
+
 def execute(plan: SweepPlan, *, quiet: bool = False, command: str = "") -> SweepReport:
     """Run a planned sweep; every finished episode is recorded as it arrives."""
     if plan.executor is None:
@@ -185,7 +197,7 @@ def execute(plan: SweepPlan, *, quiet: bool = False, command: str = "") -> Sweep
 
     fn_path = str(plan.cfg.sweep.episode_fn)
     by_key = {c.key: c for c in plan.todo}
-    items = [(c.key, c.spec.to_dict()) for c in plan.todo]
+    items = [(c.key, c.spec.to_dict()) for c in world_order(plan.todo)]
     specs = dict(items)
     desc = plan.executor.describe()
     log.write(

@@ -27,12 +27,11 @@ import numpy as np
 from gymnasium import spaces
 
 from navtuner_cli import params as P
-from navtuner_cli.experiment.episode import EpisodeLoop, episode_reference
+from navtuner_cli.experiment.episode import EpisodeLoop, episode_world
 from navtuner_cli.learn.dqn import step_reward, terminal_reward
 from navtuner_cli.nav.reference import distance_to_path
 from navtuner_cli.spec import EpisodeSpec
 from navtuner_cli.tuners.fixed import planner_params
-from navtuner_cli.worlds.build import world_from_spec
 
 ENV_ID = "navtuner_cli:NavTuner-v0"
 
@@ -73,8 +72,8 @@ class NavTunerEnv(gym.Env):
         ep_seed = int(seed) if seed is not None else int(self.np_random.integers(2**31))
         spec = dataclasses.replace(self.spec_base, seed=ep_seed)
         self.episode_spec = spec
-        world = world_from_spec(spec)
-        self.reference, self.l_min = episode_reference(spec, world)
+        setup = episode_world(spec)
+        world, self.reference, self.l_min = setup.world, setup.ref_path, setup.l_min
         self.goal = np.asarray(world.goal, dtype=float)
         self._loop = EpisodeLoop(spec, world, planner_params(spec.planner))
         self._obs = self._loop.next_decision()
