@@ -20,6 +20,7 @@ there are this machine's rates, from which `--plan` projects any scale.
 
 from __future__ import annotations
 
+import dataclasses
 import datetime as _dt
 import json
 import math
@@ -325,6 +326,48 @@ def _write_state(out: Path, state: dict) -> None:
     os.replace(tmp, path)
 
 
+# What a unit reads from earlier stages: a DQN unit the collection's best values
+# (warm start), an evaluation every trained model, the report every evaluation.
+NEEDS = {
+    "collect": (),
+    "supervised": ("collect",),
+    "dqn": ("collect",),
+    "evaluate": ("collect", "supervised", "dqn"),
+    "report": ("evaluate",),
+}
+
+
+def select(study: Study, only: Sequence[str], state: dict | None = None) -> Study:
+    """The study with only the units `only` names (unit names such as dqn/dqn_7d, or
+    stage names such as dqn); refused when a named unit needs an earlier stage's unit
+    that is neither done (in `state`) nor named too."""
+    if not only:
+        return study
+    names = [u.name for u in study.units]
+    wanted: list[str] = []
+    for item in only:
+        hit = [u.name for u in study.units if item in (u.name, u.stage)]
+        if not hit:
+            raise NavTunerError(
+                f"--only {item}: no such unit or stage in the {study.scale} study; "
+                f"units: {', '.join(names)}"
+            )
+        wanted += [h for h in hit if h not in wanted]
+    done = {k for k, v in ((state or {}).get("units") or {}).items() if v.get("done")}
+    keep = [u for u in study.units if u.name in wanted]
+    for u in keep:
+        missing = [
+            v.name for v in study.units
+            if v.stage in NEEDS[u.stage] and v.name not in done and v.name not in wanted
+        ]  # fmt: skip
+        if missing:
+            raise NavTunerError(
+                f"--only {u.name} needs {', '.join(missing)} of the study, not done yet: "
+                "name it too, or run it first"
+            )
+    return dataclasses.replace(study, units=keep)
+
+
 def check_resumable(study: Study) -> dict | None:
     """The existing state of `study.out`, refused when it holds another study: another
     scale, other overrides or another set of evaluated tuners (--tuner)."""
@@ -423,6 +466,8 @@ def projection(study: Study, workers: Sequence[int] = WORKERS, runs: Path | None
     used: dict[str, tuple[float, str]] = {}  # rate key -> (seconds per unit, source)
     for stage in STAGES:
         units = [u for u in study.units if u.stage == stage]
+        if not units:  # a selection (--only) without this stage
+            continue
         s = 0.0
         for u in units:
             for c in u.costs:

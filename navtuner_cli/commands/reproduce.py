@@ -58,6 +58,14 @@ def reproduce(
             "<out>/inputs/<name>/).",
         ),
     ] = None,
+    only: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--only",
+            help="Run (or plan) only these units or stages, comma-separated or repeated, e.g. "
+            "collect,dqn/dqn_7d; the earlier stages they need must be done or named too.",
+        ),
+    ] = None,
     workers: Annotated[
         str, typer.Option("--workers", help="Cluster sizes the plan projects, comma-separated.")
     ] = "4,8,16,32",
@@ -85,13 +93,16 @@ def reproduce(
     if as_json and not plan_only:
         raise NavTunerError("--json goes with --plan")
     study = R.plan(scale, out, list(overrides or []), list(tuners or []))
+    picked = [x.strip() for item in only or [] for x in item.split(",") if x.strip()]
     if plan_only:
+        study = R.select(study, picked, R.read_state(study.out))
         proj = R.projection(study, sizes)
         typer.echo(json.dumps(proj, indent=1) if as_json else R.format_plan(proj, study))
         return
-    R.check_resumable(study)
+    study = R.select(study, picked, R.check_resumable(study))
     flags = [f"--scale={scale}", *([f"--out={out}"] if out is not None else [])]
     flags += [f"--tuner={t}" for t in tuners or []] + (["--quiet"] if quiet else [])
+    flags += [f"--only={','.join(picked)}"] if picked else []
     command = shlex.join(["navtuner", "reproduce", *flags, *(overrides or [])])
     with resumable(
         f"finished units are recorded in {study.out / R.STATE_FILE}; `{{command}}` goes on "

@@ -234,6 +234,45 @@ def test_units_run_once_and_an_interrupted_study_resumes_at_the_unit(tmp_path, m
     assert calls == [] and all(r.skipped for r in results)  # nothing new: not even the report
 
 
+def test_only_runs_the_named_units_once_their_inputs_are_done(tmp_path, monkeypatch):
+    study = R.plan("smoke", tmp_path / "s")
+    names = [u.name for u in study.units]
+    calls: list[str] = []
+    _stand_ins(monkeypatch, calls)
+    # dqn/dqn_7d reads the collection (best values): refused until collect is done or named.
+    with pytest.raises(NavTunerError, match=r"--only dqn/dqn_7d needs collect of the study"):
+        R.select(study, ["dqn/dqn_7d"], R.check_resumable(study))
+    R.run(R.select(study, ["collect", "dqn/dqn_7d"]), say=lambda s: None)
+    assert calls == ["collect", "dqn/dqn_7d"]
+    state = json.loads((study.out / R.STATE_FILE).read_text())
+    assert set(state["units"]) == {"collect", "dqn/dqn_7d"}
+    # A stage name picks all its units; collect is done now, so dqn alone is allowed.
+    calls.clear()
+    R.run(R.select(study, ["dqn"], R.check_resumable(study)), say=lambda s: None)
+    assert calls == [n for n in names if n.startswith("dqn/") and n != "dqn/dqn_7d"]
+    # The evaluation needs the supervised trainings, not done yet.
+    with pytest.raises(NavTunerError, match=r"needs supervised/classifier_linear.*name it too"):
+        R.select(study, ["evaluate"], R.check_resumable(study))
+    with pytest.raises(NavTunerError, match="no such unit or stage"):
+        R.select(study, ["dqn/nosuch"])
+    # The whole study then runs what is left, and nothing twice.
+    calls.clear()
+    R.run(study, say=lambda s: None)
+    assert calls == [n for n in names if n != "collect" and not n.startswith("dqn/")]
+
+
+def test_only_from_the_command_line(tmp_path, capsys):
+    p = _plan_json(capsys, tmp_path, "paper", "--only", "collect,dqn/dqn_7d")
+    stages = {s["name"]: s for s in p["stages"]}
+    assert list(stages) == ["collect", "dqn"]
+    assert stages["dqn"]["rollouts"] == 4000
+    code, _, err = _run(["reproduce", "--scale", "smoke", "--out", str(tmp_path / "s"),
+                         "--only", "supervised"], capsys)  # fmt: skip
+    lines = err.strip().splitlines()
+    assert code == 2 and len(lines) == 1 and "needs collect" in lines[0], err
+    assert not (tmp_path / "s").exists()
+
+
 def test_a_study_resumed_with_other_tuners_is_refused(tmp_path, monkeypatch):
     runs = tmp_path / "runs"
     (runs / "search").mkdir(parents=True)
