@@ -5,28 +5,32 @@
 #   dqn:SPACE@T: seconds per training rollout (2 actors and the learner)
 #   supervised:ARCH: seconds per (epoch x collection episode) of samples
 #   report: seconds per report
-# Measured by `navtuner reproduce --scale quick` on a 2-core machine,
-# 2026-12-17 (docs/results/quick/reproduce.json); the smoke keys (@20, @30,
-# @40) by --scale smoke on the same machine under load, where pool start-up
-# dominates (its first unit also compiled the kernels, left out here).
+# Measured on a 2-core machine, 2026-12-17: collect@600, dqn:2d@600,
+# dqn:7d@600 and greedy@600 by the paper scale's collect, dqn_2d_scratch and
+# dqn_7d units (`navtuner reproduce --scale paper --only
+# collect,dqn/dqn_2d_scratch,dqn/dqn_7d`, docs/results/paper/reproduce.json);
+# the rest by `navtuner reproduce --scale quick` (docs/results/quick/reproduce.json).
+# The smoke keys (@20, @30, @40) by --scale smoke on the same machine under
+# load, where pool start-up dominates (its first unit also compiled the
+# kernels, left out here).
 rates:
-  collect@600: 0.62
+  collect@600: 0.336
   collect@20: 2.0
-  greedy@600: 0.62
+  greedy@600: 0.399
   greedy@30: 2.0
-  dqn:2d@600: 0.36
-  dqn:7d@600: 0.51
+  dqn:2d@600: 0.281
+  dqn:7d@600: 0.465
   dqn:2d@30: 2.5
   dqn:7d@30: 2.5
-  supervised:linear: 0.0005
-  supervised:mlp: 0.00074
-  supervised:cnn: 0.005
-  evaluate:maze@300: 0.59
-  evaluate:campus@300: 0.41
-  evaluate:sector@300: 0.40
-  evaluate:office@300: 0.71
+  supervised:linear: 0.0007
+  supervised:mlp: 0.00089
+  supervised:cnn: 0.0057
+  evaluate:maze@300: 0.343
+  evaluate:campus@300: 0.240
+  evaluate:sector@300: 0.247
+  evaluate:office@300: 0.437
   evaluate:maze@40: 1.2
   evaluate:campus@40: 1.2
   evaluate:sector@40: 1.2
   evaluate:office@40: 1.2
-  report: 16
+  report: 12
