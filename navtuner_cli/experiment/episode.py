@@ -139,15 +139,25 @@ def simulate(
     return loop.episode_run(ref_path, l_min, wall0, setup.difficulty)
 
 
-@dataclass(frozen=True)
 class WorldSetup:
     """What an episode needs of its world before the robot moves; it depends on the
     world, obstacle and seed fields of the spec (and the robot's radius) alone."""
 
-    world: World
-    ref_path: np.ndarray  # (K, 2) true-map shortest path, read-only
-    l_min: float  # its length [m]
-    difficulty: dict  # the world's BARN difficulty metrics along it
+    def __init__(self, spec: EpisodeSpec, world: World, ref_path: np.ndarray, l_min: float):
+        self.world = world
+        self.ref_path = ref_path  # (K, 2) true-map shortest path, read-only
+        self.l_min = float(l_min)  # its length [m]
+        self._resolution = float(spec.world.resolution)
+        self._difficulty: dict | None = None
+
+    @property
+    def difficulty(self) -> dict:
+        """The world's BARN difficulty metrics along the reference path, computed on
+        first use (a DQN rollout never asks for them)."""
+        if self._difficulty is None:
+            true_grid = self.world.occupancy(self._resolution, obstacles=True)
+            self._difficulty = measure(true_grid, self.ref_path).as_dict()
+        return self._difficulty
 
 
 _WORLDS: OrderedDict[str, WorldSetup] = OrderedDict()
@@ -163,8 +173,8 @@ def world_key(spec: EpisodeSpec) -> str:
 
 
 def episode_world(spec: EpisodeSpec) -> WorldSetup:
-    """The episode's world, reference path and difficulty, built once per process
-    for each world key (the last WORLD_CACHE_SIZE kept). The world is the one
+    """The episode's world, reference path and (when asked) difficulty, built once
+    per process for each world key (the last WORLD_CACHE_SIZE kept). The world is the one
     `world_from_spec` builds, bit for bit; its arrays are made read-only, since
     every episode of that world shares them."""
     key = world_key(spec)
@@ -175,12 +185,11 @@ def episode_world(spec: EpisodeSpec) -> WorldSetup:
     world = world_from_spec(spec)
     true_grid = world.occupancy(spec.world.resolution, obstacles=True)
     ref_path, l_min = reference_path(true_grid, world.start[:2], world.goal, spec.robot.radius)
-    difficulty = measure(true_grid, ref_path).as_dict()
     for a in (world.walls, world.holes, world.zones, world.true_walls, world.rho_regions,
               ref_path, getattr(world.density, "data", None)):  # fmt: skip
         if isinstance(a, np.ndarray):
             a.setflags(write=False)
-    setup = WorldSetup(world, ref_path, float(l_min), difficulty)
+    setup = WorldSetup(spec, world, ref_path, l_min)
     _WORLDS[key] = setup
     while len(_WORLDS) > WORLD_CACHE_SIZE:
         _WORLDS.popitem(last=False)

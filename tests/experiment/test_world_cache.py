@@ -46,6 +46,16 @@ def test_the_cached_world_is_the_built_one_and_read_only():
         setup.ref_path[0, 0] = 1.0
 
 
+def test_difficulty_is_computed_on_first_use_only():
+    from navtuner_cli.experiment.episode import world_difficulty
+
+    spec = load_spec(SPEC)
+    setup = episode_world(spec)
+    assert setup._difficulty is None  # a DQN rollout never pays for it
+    assert setup.difficulty == world_difficulty(spec, world_from_spec(spec))
+    assert setup.difficulty is setup.difficulty
+
+
 def test_an_episode_on_a_cached_world_equals_one_on_a_fresh_world():
     spec = load_spec(SPEC)
     cold = run_episode(spec)
