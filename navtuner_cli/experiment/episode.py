@@ -147,7 +147,7 @@ class WorldSetup:
         self.world = world
         self.ref_path = ref_path  # (K, 2) true-map shortest path, read-only
         self.l_min = float(l_min)  # its length [m]
-        self._resolution = float(spec.world.resolution)
+        self._spec = spec
         self._difficulty: dict | None = None
 
     @property
@@ -155,8 +155,7 @@ class WorldSetup:
         """The world's BARN difficulty metrics along the reference path, computed on
         first use (a DQN rollout never asks for them)."""
         if self._difficulty is None:
-            true_grid = self.world.occupancy(self._resolution, obstacles=True)
-            self._difficulty = measure(true_grid, self.ref_path).as_dict()
+            self._difficulty = world_difficulty(self._spec, self.world, self.ref_path)
         return self._difficulty
 
 
@@ -183,8 +182,7 @@ def episode_world(spec: EpisodeSpec) -> WorldSetup:
         _WORLDS.move_to_end(key)
         return hit
     world = world_from_spec(spec)
-    true_grid = world.occupancy(spec.world.resolution, obstacles=True)
-    ref_path, l_min = reference_path(true_grid, world.start[:2], world.goal, spec.robot.radius)
+    ref_path, l_min = episode_reference(spec, world)
     for a in (world.walls, world.holes, world.zones, world.true_walls, world.rho_regions,
               ref_path, getattr(world.density, "data", None)):  # fmt: skip
         if isinstance(a, np.ndarray):
@@ -359,11 +357,9 @@ class EpisodeLoop:
             self.sim.close()
             self._closed = True
 
-    def episode_run(
-        self, ref_path, l_min: float, wall0: float, difficulty: dict | None = None
-    ) -> EpisodeRun:
+    def episode_run(self, ref_path, l_min: float, wall0: float, difficulty: dict) -> EpisodeRun:
         """The finished episode as an `EpisodeRun` (`wall0`: perf_counter at its start;
-        `difficulty`: the world's metrics, computed here when not given)."""
+        `difficulty`: the world's metrics)."""
         self.close()
         spec, world, nav = self.spec, self.world, self.nav
         timings = dict(self.timing)
@@ -388,8 +384,7 @@ class EpisodeLoop:
             goal=[float(v) for v in world.goal],
             obstacles_requested=int(world.requested),
             obstacles_placed=int(world.placed),
-            difficulty=dict(difficulty) if difficulty is not None
-            else world_difficulty(spec, world, ref_path),
+            difficulty=dict(difficulty),
             param_trace=self.trace,
             path=self.path if spec.episode.record_trace else [],
             extra={"timing": timings, "replan_ms": [1e3 * d for d in nav.timers.replans]},

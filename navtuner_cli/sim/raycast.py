@@ -45,14 +45,14 @@ class RayCaster:
                 raise ValueError("the ray fan's angles must ascend evenly")
         self._cos_a = np.cos(self.angles)
         self._sin_a = np.sin(self.angles)
-        polys: list[np.ndarray] = []
-        for x0, y0, x1, y1 in _as_rects(rects):
-            polys.append(np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]], dtype=float))
+        def box(x0, y0, x1, y1) -> np.ndarray:
+            return np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]], dtype=float)
+
+        polys = [box(*r) for r in _as_rects(rects)]
         for ob in obstacles:
             kind, g = obstacle_footprint(ob, tol)
             if kind == "rect":
-                x0, y0, x1, y1 = g
-                polys.append(np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]], dtype=float))
+                polys.append(box(*g))
             else:
                 cx, cy, r_out, sides = g
                 ring = _prism_template(float(r_out), int(sides), 0.0, 1.0, False)[0][:sides, :2]
