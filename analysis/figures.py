@@ -16,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from analysis import bestvalues, metrics, style, tables
+from analysis import metrics, style, tables, value_selection
 from navtuner_cli import params as P
 
 NAVTUNER_SYSTEMS = ("fixed", "dqn_2d_scratch", "dqn_2d_warm", "dqn_2d_long", "dqn_7d")
@@ -60,7 +60,7 @@ def _xticks(ax, levels: pd.DataFrame) -> None:
 
 def best_values(table: dict):
     """Fig. 4: best value of each parameter vs spacing rho, one panel per parameter."""
-    bestvalues.validate(table)
+    value_selection.validate(table)
     names = [n for n in P.NAMES if n in table["parameters"]]
     rows, cols = style.grid_shape(len(names))
     with _rc():
@@ -387,7 +387,7 @@ def training(logs: dict[str, pd.DataFrame], window: int | None = None):
 
 def greedy_curves(curves: dict):
     """One panel per training: greedy SR per snapshot with its DV and best-fixed levels."""
-    from navtuner_cli.learn.greedy_eval import draw_greedy_curve
+    from analysis.training_curves import draw_greedy_curve
 
     if not curves:
         raise ValueError("no greedy evaluation logs")

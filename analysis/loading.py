@@ -309,7 +309,8 @@ def read_train_log(path: Path | str) -> pd.DataFrame:
 
 def read_eval_log(path: Path | str, reference: bool = False) -> pd.DataFrame:
     """A greedy evaluation's eval_log.csv (or eval_reference.csv) as numbers."""
-    from navtuner_cli.learn.greedy_eval import EVAL_COLUMNS, REFERENCE_COLUMNS
+    from navtuner_cli.runfolder import EVAL_COLUMNS
+    from navtuner_cli.runfolder import EVAL_REFERENCE_COLUMNS as REFERENCE_COLUMNS
 
     path = Path(path)
     try:

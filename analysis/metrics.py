@@ -16,7 +16,7 @@ import pandas as pd
 
 from analysis import style
 from navtuner_cli import params as P
-from navtuner_cli.learn.train_dqn import SNAPSHOT_DIR
+from navtuner_cli.runfolder import SNAPSHOT_DIR
 from navtuner_cli.stats import Z95, wilson_interval  # noqa: F401 - re-exported
 
 # Columns that identify one navigation problem: the same start, goal and

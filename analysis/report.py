@@ -19,8 +19,7 @@ from pathlib import Path
 import pandas as pd
 
 from analysis import (
-    bestvalues,
-    difficulty,
+    by_difficulty,
     figures,
     headline,
     loading,
@@ -28,6 +27,7 @@ from analysis import (
     paired,
     style,
     tables,
+    value_selection,
 )
 from navtuner_cli.errors import NavTunerError
 
@@ -240,18 +240,18 @@ def _table2(ev):
 
 
 def _fig4(df, run_dirs, notes):
-    files = loading.find_files(run_dirs, bestvalues.FILENAME)
+    files = loading.find_files(run_dirs, value_selection.FILENAME)
     table, source = None, None
     for path in files:
         try:
-            table, source = bestvalues.read(path), str(path)
+            table, source = value_selection.read(path), str(path)
             break
         except NavTunerError as exc:
             notes.append(f"Fig. 4: skipped {exc}")
     if table is None:
         if not metrics.swept_parameters(df):
             raise ValueError("no best_values.json and no parameter sweep in the data")
-        table, source = bestvalues.build(df), "selected from the loaded sweep episodes"
+        table, source = value_selection.build(df), "selected from the loaded sweep episodes"
     elif len(files) > 1:
         notes.append(f"Fig. 4: several best_values.json found; drew {source}")
     best = pd.DataFrame(
@@ -268,7 +268,7 @@ def _fig4(df, run_dirs, notes):
         figure="fig4_best_values",
         tables=[
             Table("fig4_best_values", "Best values", best, 3),
-            Table("fig4_candidates", "Candidates", bestvalues.candidates_frame(table), 3),
+            Table("fig4_candidates", "Candidates", value_selection.candidates_frame(table), 3),
         ],
     )
     return item, lambda: figures.best_values(table)
@@ -383,8 +383,8 @@ def _headroom(df):
 
 def _difficulty(ev):
     _require_eval(ev)
-    means = difficulty.means_table(ev)
-    corr = difficulty.correlations(ev)
+    means = by_difficulty.means_table(ev)
+    corr = by_difficulty.correlations(ev)
     corr["p"] = [f"{v:.2g}" if v == v else "" for v in corr["p"]]  # tiny p-values stay readable
     item = Item(
         "difficulty",
@@ -413,7 +413,7 @@ def _difficulty(ev):
             ),
         ],
     )
-    return item, lambda: difficulty.figure(ev)
+    return item, lambda: by_difficulty.figure(ev)
 
 
 def _training(run_dirs, notes):
@@ -469,7 +469,8 @@ def _is_epoch_log(path: Path) -> bool:
 
 
 def _greedy(run_dirs, notes):
-    from navtuner_cli.learn.greedy_eval import EVAL_LOG, REFERENCE_FILE
+    from navtuner_cli.runfolder import EVAL_LOG
+    from navtuner_cli.runfolder import EVAL_REFERENCE_FILE as REFERENCE_FILE
 
     curves = {}
     for p in loading.find_files(run_dirs, EVAL_LOG):
@@ -514,7 +515,7 @@ def _greedy(run_dirs, notes):
 
 def _static_search(df, run_dirs, notes):
     from analysis import static
-    from navtuner_cli import staticbest
+    from navtuner_cli.policy import static_best
 
     pairs = []
     if "static" in set(df["tuner_kind"].dropna()):
@@ -531,11 +532,11 @@ def _static_search(df, run_dirs, notes):
                       {"McNemar p": 4, "pairs": 0, "b (only baseline)": 0, "c (only tuner)": 0}, "b: only the baseline succeeded; c: only the "
                       "tuner; exact McNemar p; 95 % Wald interval on the paired difference.")
             )  # fmt: skip
-    files = loading.find_files(run_dirs, staticbest.FILENAME)
+    files = loading.find_files(run_dirs, static_best.FILENAME)
     entries, frames, sources = [], [], []
     for path in files:
         try:
-            table = staticbest.read(path)
+            table = static_best.read(path)
             trials = pd.read_csv(path.parent / static.TRIALS_FILE)
         except (NavTunerError, OSError, ValueError) as exc:
             notes.append(f"Static search: skipped {path}: {exc}")

@@ -13,8 +13,7 @@ import pandas as pd
 
 from analysis import style
 from navtuner_cli import params as P
-
-TRIALS_FILE = "static_trials.csv"
+from navtuner_cli.runfolder import TRIALS_FILE  # noqa: F401 - re-exported
 
 
 def best_table(table: dict) -> pd.DataFrame:

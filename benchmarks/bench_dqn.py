@@ -28,7 +28,7 @@ from collections import Counter
 
 def bench_train(rollouts: int, actors: int, tuner: str, extra: list[str]) -> dict:
     from navtuner_cli.config import load_spec
-    from navtuner_cli.learn.train_dqn import prepare, train
+    from navtuner_cli.pipelines.dqn_training import prepare, train
 
     with tempfile.TemporaryDirectory() as tmp:
         overrides = [
@@ -76,7 +76,7 @@ def bench_cutoff(rollouts: int, actors: int, cutoff: float, seed0: int) -> dict:
     from navtuner_cli.config import load_spec
     from navtuner_cli.learn.dqn import DQNAgent
     from navtuner_cli.learn.rollout import rollout
-    from navtuner_cli.learn.train_dqn import TRAIN_WORLD
+    from navtuner_cli.pipelines.dqn_training import TRAIN_WORLD
 
     out = {"mode": "cutoff", "rollouts": rollouts, "actors": actors, "cutoff_s": cutoff}
     policy = None

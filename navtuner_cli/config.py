@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import os
 import re
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
@@ -22,6 +21,7 @@ from pathlib import Path
 from typing import Any
 
 from navtuner_cli.errors import NavTunerError
+from navtuner_cli.paths import conf_dir, runs_dir  # noqa: F401 - part of the config API
 from navtuner_cli.spec import (
     EpisodeSpec,
 )
@@ -57,7 +57,7 @@ class CollectSpec:
     obstacles: int = 200  # obstacle count per episode (the maze maximum)
     timeout: float | None = None  # episode time limit [s]; null: episode.timeout
     bins: dict[str, Any] = field(default_factory=dict)  # per parameter: subset of its bins
-    episode_fn: str = "navtuner_cli.learn.collect:collect_episode"  # module:function
+    episode_fn: str = "navtuner_cli.learn.dataset:collect_episode"  # module:function
 
 
 @dataclass
@@ -93,15 +93,6 @@ class NavTunerConfig(EpisodeSpec):
     paths: PathsSpec = field(default_factory=PathsSpec)
     collect: CollectSpec = field(default_factory=CollectSpec)
     static: StaticSpec = field(default_factory=StaticSpec)
-
-
-def conf_dir() -> Path:
-    """The Hydra config directory, from a wheel (package data) or a source tree."""
-    here = Path(__file__).resolve().parent
-    for candidate in (here / "conf", here.parent / "conf"):
-        if (candidate / "config.yaml").is_file():
-            return candidate
-    raise NavTunerError(f"cannot find the config directory next to {here}")
 
 
 _registered = False
@@ -140,7 +131,7 @@ def compose(
     except NavTunerError:
         raise
     except Exception as exc:  # Hydra / OmegaConf errors: one line for the user
-        raise NavTunerError(_one_line(exc)) from None
+        raise NavTunerError(error_line(exc)) from None
     finally:
         GlobalHydra.instance().clear()
     return cfg
@@ -183,7 +174,7 @@ def to_object(cfg) -> NavTunerConfig:
     try:
         obj = OmegaConf.to_object(cfg)
     except Exception as exc:
-        raise NavTunerError(_one_line(exc)) from None
+        raise NavTunerError(error_line(exc)) from None
     return obj
 
 
@@ -236,11 +227,7 @@ def check_name(what: str, name) -> str:
     return name
 
 
-def runs_dir(cfg) -> Path:
-    return Path(os.path.expanduser(str(cfg.paths.runs_dir)))
-
-
-def _one_line(exc: BaseException) -> str:
+def error_line(exc: BaseException) -> str:
     text = str(exc).strip() or type(exc).__name__
     lines = [ln.strip() for ln in text.splitlines() if ln.strip()]
     # OmegaConf appends "full_key: ..., object_type=..." lines; keep the message and the key.
@@ -367,7 +354,7 @@ def _tunable_rules() -> dict[str, Rule]:
 
 
 def _rules() -> dict[str, Rule]:
-    from navtuner_cli.tuners.registry import ARCHS, INITS, OBSERVATIONS
+    from navtuner_cli.vocab import ARCHS, INITS, OBSERVATIONS
     from navtuner_cli.worlds.base import OBSTACLE_TYPES, RHO_VALUES
 
     rho = OneOf(*RHO_VALUES, kind="float")

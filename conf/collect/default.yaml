@@ -11,4 +11,4 @@ seed_start: 0
 obstacles: 200
 timeout: null  # [s]; null = episode.timeout
 bins: {}  # e.g. {max_depth: [1.5, 3.0, 4.5]}; a parameter not listed uses all its bins
-episode_fn: navtuner_cli.learn.collect:collect_episode
+episode_fn: navtuner_cli.learn.dataset:collect_episode

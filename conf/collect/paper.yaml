@@ -8,4 +8,4 @@ seed_start: 0
 obstacles: 200
 timeout: 600.0
 bins: {}
-episode_fn: navtuner_cli.learn.collect:collect_episode
+episode_fn: navtuner_cli.learn.dataset:collect_episode

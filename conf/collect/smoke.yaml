@@ -8,4 +8,4 @@ seed_start: 0
 obstacles: 200
 timeout: 20.0
 bins: {max_depth: [1.5, 3.0], planner_frequency: [0.25, 1.0]}
-episode_fn: navtuner_cli.learn.collect:collect_episode
+episode_fn: navtuner_cli.learn.dataset:collect_episode

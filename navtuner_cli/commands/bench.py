@@ -28,7 +28,7 @@ def bench(
     from rich.console import Console
     from rich.progress import Progress
 
-    from navtuner_cli.experiment.bench import run_bench
+    from navtuner_cli.experiment.performance import run_bench
 
     console = Console(stderr=True)
     with Progress(console=console, transient=True, disable=as_json) as bar:

@@ -47,7 +47,7 @@ def collect(
     """
     from navtuner_cli.commands import resumable
     from navtuner_cli.commands.sweep import RESUME
-    from navtuner_cli.learn.collect import run_collect
+    from navtuner_cli.pipelines.collection import run_collect
 
     overrides = list(overrides or [])
     flags = [

@@ -14,8 +14,7 @@ import typer
 
 from navtuner_cli.commands import _animate as anim
 from navtuner_cli.errors import NavTunerError
-
-REPLAY_DIR = "replays"
+from navtuner_cli.runfolder import REPLAY_DIR  # noqa: F401 - re-exported
 
 
 def register(app: typer.Typer) -> None:

@@ -1,4 +1,5 @@
-"""`navtuner report`: regenerate the study's tables and figures from run ledgers.
+"""`navtuner report`: regenerate the study's tables and figures from run ledgers
+(the job: `navtuner_cli.pipelines.reporting`).
 
 The report is drawn into a hidden folder beside its destination and its files are
 moved into place only once all of them are written, so an interrupted or failed
@@ -7,8 +8,6 @@ report leaves the previous one as it was.
 
 from __future__ import annotations
 
-import os
-import shutil
 from pathlib import Path
 from typing import Annotated
 
@@ -38,6 +37,7 @@ def report(
     """Write every table and figure the runs' data allows, with index.md and index.html."""
     from analysis import report as report_mod
     from navtuner_cli.commands import resumable
+    from navtuner_cli.pipelines.reporting import write_report
 
     fmts = report_mod.parse_formats(formats)
     with resumable("no report file was changed; `{command}` draws the report"):
@@ -49,41 +49,6 @@ def report(
     )
     for note in rep.notes:
         typer.echo(f"note: {note}")
-
-
-def write_report(run_dirs, out: Path | None, formats, quiet: bool = False):
-    """Draw the report of `run_dirs` into `out` (default: report/ in the first run
-    directory) through a hidden staging folder, moved into place once complete;
-    returns (Report, destination)."""
-    from rich.console import Console
-
-    from analysis import report as report_mod
-    from navtuner_cli.experiment.sweep import first_missing
-
-    console = Console(stderr=True, quiet=quiet)
-    dest = Path(out) if out is not None else report_mod.default_out(run_dirs)
-    stage = dest.parent / f".{dest.name}.partial-{os.getpid()}"
-    made = first_missing(dest.parent)
-    try:
-        with console.status("reading ledgers") as status:
-            rep = report_mod.build(run_dirs, stage, formats, progress=status.update)
-        _publish(stage, dest)
-    except BaseException:
-        if made is not None:
-            shutil.rmtree(made, ignore_errors=True)
-        raise
-    finally:
-        shutil.rmtree(stage, ignore_errors=True)
-    return rep, dest
-
-
-def _publish(stage: Path, dest: Path) -> None:
-    """Move every file drawn in `stage` to the same place under `dest` (each move is
-    atomic); other files already in `dest` stay."""
-    for src in sorted(p for p in stage.rglob("*") if p.is_file()):
-        target = dest / src.relative_to(stage)
-        target.parent.mkdir(parents=True, exist_ok=True)
-        os.replace(src, target)
 
 
 def register(app: typer.Typer) -> None:

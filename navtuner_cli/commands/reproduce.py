@@ -79,8 +79,8 @@ def reproduce(
     Each finished unit is recorded in <out>/reproduce.json and skipped on rerun; an
     interrupted one resumes from its own checkpoints.
     """
-    from navtuner_cli import reproduce as R
     from navtuner_cli.commands import resumable
+    from navtuner_cli.pipelines import study as R
 
     try:
         sizes = tuple(int(x) for x in workers.split(",") if x.strip())

@@ -6,8 +6,6 @@ from typing import Annotated
 
 import typer
 
-from navtuner_cli.progress import progress_bar
-
 
 def register(app: typer.Typer) -> None:
     app.command("dqn")(dqn)
@@ -39,29 +37,16 @@ def dqn(
 ) -> None:
     """Train a DQN tuner in the training maze; resumes from the last checkpoint if killed."""
     from navtuner_cli.commands import resumable
-    from navtuner_cli.learn.train_dqn import prepare, train
+    from navtuner_cli.pipelines.dqn_training import prepare, train_with_progress
 
     overrides = list(overrides or [])
     if not any(o.split("=", 1)[0].lstrip("+~") == "tuner" for o in overrides):
         overrides.insert(0, "tuner=dqn_2d_scratch")
     setup = prepare(overrides, name=name)
-    total = setup.spec.tuner.dqn.rollouts
-    progress, task = _progress(quiet, setup.spec.tuner.name, total)
-
-    def on_rollout(row: dict, summary: dict) -> None:
-        if progress is not None:
-            progress.update(
-                task, completed=int(row["rollout"]), sr=row["sr_window"], eps=row["epsilon"]
-            )
-
     every = setup.spec.tuner.dqn.checkpoint_every
     resume = f"`{{command}}` resumes from the last checkpoint (one every {every} rollouts)"
-    try:
-        with resumable(resume):
-            result = train(setup, force=force, on_rollout=on_rollout)
-    finally:
-        if progress is not None:
-            progress.stop()
+    with resumable(resume):
+        result = train_with_progress(setup, force=force, quiet=quiet)
     resumed = f", resumed at {result.resumed_from}" if result.resumed_from else ""
     typer.echo(
         f"trained {setup.spec.tuner.name}: {result.rollouts} rollouts{resumed} in "
@@ -69,7 +54,7 @@ def dqn(
         f"epsilon {result.epsilon:.3f}; model {result.model_path}"
     )
     if evaluate and setup.spec.tuner.dqn.eval_every > 0:
-        from navtuner_cli.learn.greedy_eval import evaluate as greedy_evaluate
+        from navtuner_cli.pipelines.greedy_evaluation import evaluate as greedy_evaluate
 
         ev = greedy_evaluate(setup, quiet=quiet)
         dv = next((r for r in ev.reference if int(r["dv"])), None)
@@ -82,6 +67,3 @@ def dqn(
                 f"{float(best['sr']):.0%}; {ev.log_path}"
             )
 
-
-def _progress(quiet: bool, label: str, total: int):
-    return progress_bar(label, total, quiet, {"sr": "SR", "eps": "eps"})

@@ -45,7 +45,7 @@ def tune_static(
     static_best.json (used by tuner=static), static_trials.csv and
     static_search.png under runs/<static.name>/. A rerun continues the studies.
     """
-    from navtuner_cli.learn.static_search import run_static
+    from navtuner_cli.pipelines.static_search import run_static
 
     overrides = list(overrides or [])
     flags = [

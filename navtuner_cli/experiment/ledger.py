@@ -18,8 +18,7 @@ from collections.abc import Iterator
 from pathlib import Path
 
 from navtuner_cli.errors import NavTunerError
-
-LEDGER_NAME = "ledger.sqlite"
+from navtuner_cli.runfolder import LEDGER_NAME  # noqa: F401 - re-exported
 
 _SCHEMA = """
 CREATE TABLE IF NOT EXISTS episodes (

@@ -34,24 +34,21 @@ from datetime import UTC, datetime
 from pathlib import Path
 
 from navtuner_cli.config import (
-    _one_line,
     check_sweep_name,
     compose,
     conf_dir,
+    error_line,
     normalize_overrides,
     runs_dir,
     with_tuner_files,
 )
 from navtuner_cli.errors import NavTunerError
+from navtuner_cli.experiment.cells import Cell, expand
 from navtuner_cli.experiment.executors import make_executor, resolve_fn
-from navtuner_cli.experiment.grid import Cell, expand
 from navtuner_cli.experiment.ledger import LEDGER_NAME, Ledger
 from navtuner_cli.progress import progress_bar
+from navtuner_cli.runfolder import CONFIG_NAME, HYDRA_DIR, LOG_NAME, META_NAME  # noqa: F401 - re-exported
 
-CONFIG_NAME = "config.yaml"
-META_NAME = "meta.json"
-LOG_NAME = "sweep.log"
-HYDRA_DIR = ".hydra"
 # Sections that say where and how a sweep runs, not what it computes.
 _NOT_IDENTITY = ("executor", "paths", "hydra", "collect", "static")
 
@@ -192,7 +189,7 @@ def execute(plan: SweepPlan, *, quiet: bool = False, command: str = "") -> Sweep
         plan.executor.close()
         if created is not None:
             shutil.rmtree(created, ignore_errors=True)
-        reason = getattr(exc, "strerror", None) or _one_line(exc)
+        reason = getattr(exc, "strerror", None) or error_line(exc)
         raise NavTunerError(f"cannot write the run directory {run_dir}: {reason}") from None
 
     fn_path = str(plan.cfg.sweep.episode_fn)
@@ -319,7 +316,7 @@ def run_multirun(
     try:
         parsed = OverridesParser.create().parse_overrides(overrides)
     except Exception as exc:
-        raise NavTunerError(_one_line(exc)) from None
+        raise NavTunerError(error_line(exc)) from None
     hydra_ovs = [p.input_line for p in parsed if p.is_hydra_override()]
     task_parsed = [p for p in parsed if not p.is_hydra_override()]
     swept = sorted({p.key_or_group for p in task_parsed if p.is_sweep_override()})

@@ -35,9 +35,11 @@ import numpy as np
 from navtuner_cli import params as P
 from navtuner_cli.errors import NavTunerError
 from navtuner_cli.experiment.ledger import LEDGER_NAME, Ledger
+from navtuner_cli.experiment.result import EpisodeResult
+from navtuner_cli.runfolder import DATASET_FILE  # noqa: F401 - re-exported
+from navtuner_cli.spec import EpisodeSpec
 
 SAMPLES_VERSION = 1
-DATASET_FILE = "dataset.npz"
 _SCAN_NAN = np.iinfo(np.uint16).max
 # Matching a sample's rho to a best-values table rho [m].
 _RHO_TOL = 1e-6
@@ -353,3 +355,15 @@ def training_arrays(data: Dataset, table: dict, names, observation: str, source:
     X = build_inputs(observations(data, observation), applied_indices(data.params, names), names)
     y = labels(data.rho, table, names, source or "best values")
     return X.astype(np.float32), y
+
+
+def collect_episode(spec: EpisodeSpec) -> EpisodeResult:
+    """`run_episode` that also keeps the tuner observations, in `result.extra["samples"]`."""
+    from navtuner_cli.experiment.episode import simulate
+
+    run = simulate(spec, record_samples=True)
+    result = run.result
+    result.extra["samples"] = encode_samples(
+        run.samples, int(spec.planner.egocircle_bins), int(spec.sensor.rays)
+    )
+    return result

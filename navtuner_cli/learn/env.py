@@ -42,19 +42,11 @@ class NavTunerEnv(gym.Env):
     def __init__(self, overrides=(), spec: EpisodeSpec | None = None):
         if spec is None:
             from navtuner_cli.config import load_spec
-            from navtuner_cli.learn.train_dqn import TRAIN_WORLD
+            from navtuner_cli.learn.training_world import TRAIN_WORLD, training_episode
 
             spec = load_spec(["tuner=dqn", *TRAIN_WORLD, *list(overrides)])
-            d = spec.tuner.dqn
             if not any(o.startswith("episode.") for o in overrides):
-                spec = dataclasses.replace(
-                    spec,
-                    episode=dataclasses.replace(
-                        spec.episode,
-                        timeout=float(d.episode_timeout),
-                        no_progress_timeout=float(d.no_progress_timeout),
-                    ),
-                )
+                spec = training_episode(spec)
         self.spec_base = dataclasses.replace(
             spec, episode=dataclasses.replace(spec.episode, record_trace=False)
         )

@@ -4,7 +4,7 @@
      "candidates": [{"rho", "value", "sr", "path_length", "time", "n"}, ...]}}}
 
 A mean over no successes is written as null (JSON has no NaN). The oracle
-tuner and the warm-start training read it; `analysis.bestvalues` selects the
+tuner and the warm-start training read it; `analysis.value_selection` selects the
 values from sweep episodes and writes it.
 """
 
@@ -16,9 +16,9 @@ from pathlib import Path
 
 from navtuner_cli import params as P
 from navtuner_cli.errors import NavTunerError
+from navtuner_cli.runfolder import BEST_VALUES_FILE as FILENAME  # noqa: F401 - re-exported
 
 VERSION = 1
-FILENAME = "best_values.json"
 CANDIDATE_KEYS = ("rho", "value", "sr", "path_length", "time", "n")
 
 

@@ -35,10 +35,9 @@ from navtuner_cli import params as P
 from navtuner_cli.errors import NavTunerError
 from navtuner_cli.params import Params
 from navtuner_cli.policy import checkpoint
+from navtuner_cli.vocab import ARCHS, OBSERVATIONS, SUPERVISED_KINDS  # noqa: F401 - re-exported
 
-ARCHS = ("linear", "mlp", "cnn")
-TASKS = ("classifier", "regressor")
-OBSERVATIONS = ("egocircle", "scan")
+TASKS = SUPERVISED_KINDS
 
 # Convolution stack of the cnn trunk: (out_channels, kernel, stride) per layer.
 CONV_LAYERS = ((16, 7, 2), (32, 5, 2), (32, 5, 2))

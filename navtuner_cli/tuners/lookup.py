@@ -12,12 +12,9 @@ import dataclasses
 from pathlib import Path
 
 from navtuner_cli.errors import NavTunerError
+from navtuner_cli.runfolder import BEST_VALUES_FILE, MODEL_FILE, STATIC_BEST_FILE  # noqa: F401 - re-exported
 from navtuner_cli.spec import TunerSpec
-
-BEST_VALUES_FILE = "best_values.json"
-STATIC_BEST_FILE = "static_best.json"
-MODEL_FILE = "model.pt"
-MODEL_KINDS = ("classifier", "regressor", "dqn")
+from navtuner_cli.vocab import LEARNED_KINDS as MODEL_KINDS
 
 
 def find_latest(runs_dir, filename: str) -> Path | None:

@@ -16,12 +16,10 @@ from navtuner_cli import params as P
 from navtuner_cli.errors import NavTunerError
 from navtuner_cli.spec import TunerSpec
 from navtuner_cli.tuners.base import Tuner
+from navtuner_cli.vocab import ARCHS, INITS, OBSERVATIONS  # noqa: F401 - re-exported
 
 Factory = Callable[[TunerSpec, Path], Tuner]
 
-ARCHS = ("linear", "mlp", "cnn")
-INITS = ("scratch", "warm")
-OBSERVATIONS = ("egocircle", "scan")
 
 _FACTORIES: dict[str, Factory] = {}
 

@@ -27,7 +27,6 @@ from navtuner_cli.errors import NavTunerError
 from navtuner_cli.spec import EpisodeSpec, ObstacleSpec, WorldSpec
 from navtuner_cli.worlds import raster
 from navtuner_cli.worlds.base import World
-from navtuner_cli.worlds.fixed import FixedWorldData, goal_choices, load_world_data
 from navtuner_cli.worlds.grid import Grid
 from navtuner_cli.worlds.maze import HOLE_FRACTION, choose_holes, maze_blocks, merge_blocks
 from navtuner_cli.worlds.obstacles import (
@@ -38,6 +37,7 @@ from navtuner_cli.worlds.obstacles import (
     requested_count,
     validate_obstacles,
 )
+from navtuner_cli.worlds.scene_data import FixedWorldData, goal_choices, load_world_data
 
 _EPISODE_TAG = 0x776F726C  # "worl": keeps world draws apart from other users of the seed
 

@@ -8,7 +8,7 @@ import math
 import pytest
 
 import analysis
-from analysis import bestvalues
+from analysis import value_selection
 from navtuner_cli.errors import NavTunerError
 
 
@@ -18,20 +18,20 @@ def df(sweep_run):
 
 
 def test_select_best_by_hand(df):
-    best = bestvalues.select_best(df, "max_depth")
+    best = value_selection.select_best(df, "max_depth")
     assert list(best.columns) == ["rho", "value", "sr", "path_length", "time", "n"]
     assert list(best["rho"]) == [0.75, 1.5]
     assert list(best["value"]) == [1.5, 4.5]
     assert list(best["sr"]) == [0.75, 1.0]
     assert list(best["path_length"]) == [32.0, 23.0]  # means over successes
     assert list(best["n"]) == [4, 4]
-    f = bestvalues.select_best(df, "planner_frequency")
+    f = value_selection.select_best(df, "planner_frequency")
     assert list(f["value"]) == [0.25, 1.0]
     assert list(f["time"]) == [123.0, 90.0]
 
 
 def test_build_write_read_round_trip(df, tmp_path):
-    table = bestvalues.build(df)
+    table = value_selection.build(df)
     assert table["rhos"] == [0.75, 1.5]
     assert table["parameters"]["max_depth"]["best"] == [1.5, 4.5]
     assert table["parameters"]["planner_frequency"]["best"] == [0.25, 1.0]
@@ -39,11 +39,11 @@ def test_build_write_read_round_trip(df, tmp_path):
     assert len(cands) == 6
     c = next(c for c in cands if c["rho"] == 0.75 and c["value"] == 3.0)
     assert c == {"rho": 0.75, "value": 3.0, "sr": 0.5, "path_length": 58.0, "time": 174.0, "n": 4}
-    path = bestvalues.write(tmp_path / "x" / "best_values.json", table)
-    assert bestvalues.read(path) == table
-    assert bestvalues.curve(table, "max_depth") == ([0.75, 1.5], [1.5, 4.5])
+    path = value_selection.write(tmp_path / "x" / "best_values.json", table)
+    assert value_selection.read(path) == table
+    assert value_selection.curve(table, "max_depth") == ([0.75, 1.5], [1.5, 4.5])
     with pytest.raises(NavTunerError, match="no entry"):
-        bestvalues.curve(table, "inflation_dist")
+        value_selection.curve(table, "inflation_dist")
 
 
 def test_value_without_successes_is_written_as_null(tmp_path):
@@ -74,9 +74,9 @@ def test_value_without_successes_is_written_as_null(tmp_path):
             }
         },
     }
-    path = bestvalues.write(tmp_path / "b.json", table)
+    path = value_selection.write(tmp_path / "b.json", table)
     assert "NaN" not in path.read_text()
-    frame = bestvalues.candidates_frame(bestvalues.read(path))
+    frame = value_selection.candidates_frame(value_selection.read(path))
     assert math.isnan(frame.loc[1, "path_length"])
 
 
@@ -92,23 +92,23 @@ def test_value_without_successes_is_written_as_null(tmp_path):
     ],
 )
 def test_validation_rejects(df, tmp_path, mutate, why):
-    table = bestvalues.build(df)
+    table = value_selection.build(df)
     mutate(table)
     with pytest.raises(NavTunerError, match=why):
-        bestvalues.write(tmp_path / "b.json", table)
+        value_selection.write(tmp_path / "b.json", table)
     (tmp_path / "c.json").write_text(json.dumps(table))
     with pytest.raises(NavTunerError, match=why):
-        bestvalues.read(tmp_path / "c.json")
+        value_selection.read(tmp_path / "c.json")
 
 
 def test_read_missing_or_corrupt(tmp_path):
     with pytest.raises(NavTunerError, match="no best-values file"):
-        bestvalues.read(tmp_path / "nope.json")
+        value_selection.read(tmp_path / "nope.json")
     (tmp_path / "bad.json").write_text("{ not json")
     with pytest.raises(NavTunerError, match="unreadable"):
-        bestvalues.read(tmp_path / "bad.json")
+        value_selection.read(tmp_path / "bad.json")
 
 
 def test_build_without_sweep_is_an_error(eval_run):
     with pytest.raises(NavTunerError, match="no single-parameter sweep"):
-        bestvalues.build(analysis.load(eval_run))
+        value_selection.build(analysis.load(eval_run))

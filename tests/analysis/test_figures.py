@@ -8,7 +8,7 @@ import pytest
 from conftest import train_log
 
 import analysis
-from analysis import bestvalues, figures, loading, metrics, style
+from analysis import figures, loading, metrics, style, value_selection
 
 matplotlib.use("Agg")
 
@@ -96,7 +96,7 @@ def test_navtuner_bars_and_printed_numbers(ev):
 
 
 def test_best_values_figure(sweep_run):
-    table = bestvalues.build(analysis.load(sweep_run))
+    table = value_selection.build(analysis.load(sweep_run))
     fig = figures.best_values(table)
     axes = _visible(fig)
     assert len(axes) == 2

@@ -14,7 +14,7 @@ from conftest import (
 )
 
 import analysis
-from analysis import bestvalues, report
+from analysis import report, value_selection
 from navtuner_cli.errors import NavTunerError
 
 FULL_FIGURES = [
@@ -57,7 +57,7 @@ def full(tmp_path_factory):
     ev = write_run(root / "eval", eval_episodes(), eval_errors())
     lay = write_run(root / "layout", layout_episodes())
     sw = write_run(root / "sweep", sweep_episodes())
-    bestvalues.write(sw / "best_values.json", bestvalues.build(analysis.load(sw)))
+    value_selection.write(sw / "best_values.json", value_selection.build(analysis.load(sw)))
     train_log(ev / "models" / "dqn_7d" / "train_log.csv")
     greedy_logs(ev / "models" / "dqn_7d")
     rep = report.build([ev, lay, sw], formats=("png", "pdf"))

@@ -16,7 +16,7 @@ from static_episodes import landscape  # noqa: E402, F401 (puts the stand-ins on
 from analysis import report  # noqa: E402
 from navtuner_cli.experiment.ledger import Ledger  # noqa: E402
 from navtuner_cli.experiment.sweep import run_sweep  # noqa: E402
-from navtuner_cli.learn.static_search import run_static  # noqa: E402
+from navtuner_cli.pipelines.static_search import run_static  # noqa: E402
 
 
 def test_report_draws_the_search_and_pairs_static_with_dv(tmp_path):

@@ -9,7 +9,7 @@ import pytest
 from conftest import make_episode, write_run
 
 import analysis
-from analysis import difficulty, metrics, report
+from analysis import by_difficulty, metrics, report
 from navtuner_cli.worlds.difficulty import METRICS
 
 
@@ -44,7 +44,7 @@ def ev(tmp_path):
 
 
 def test_point_biserial_is_pearson_of_success_and_value(ev):
-    corr = difficulty.correlations(ev).set_index(["tuner", "metric"])
+    corr = by_difficulty.correlations(ev).set_index(["tuner", "metric"])
     fixed = ev[ev.tuner == "fixed"]
     ok = (fixed.outcome == "success").to_numpy(float)
     disp = fixed["difficulty.dispersion"].to_numpy(float)
@@ -63,18 +63,18 @@ def test_point_biserial_is_pearson_of_success_and_value(ev):
 
 def test_binned_success_rates_and_wilson_bounds(ev):
     fixed = ev[ev.tuner == "fixed"]
-    b = difficulty.binned(fixed, "obstacles_placed", bins=5)
+    b = by_difficulty.binned(fixed, "obstacles_placed", bins=5)
     # Two distinct values: two bins, 6 of 10 and 2 of 10.
     assert b["n"].tolist() == [10, 10] and b["successes"].tolist() == [6, 2]
     lo, hi = metrics.wilson_interval(6, 10)
     assert (b.loc[0, "sr_lo"], b.loc[0, "sr_hi"]) == pytest.approx((lo, hi))
-    b = difficulty.binned(fixed, "difficulty.dispersion", bins=4)
+    b = by_difficulty.binned(fixed, "difficulty.dispersion", bins=4)
     assert b["n"].sum() == 20 and len(b) == 4
     assert (np.diff(b["x"]) > 0).all() and b["sr"].iloc[0] > b["sr"].iloc[-1]
 
 
 def test_means_per_world_and_level_count_each_world_once(ev):
-    m = difficulty.means_table(ev)
+    m = by_difficulty.means_table(ev)
     assert m["worlds"].tolist() == [10, 10]  # both tuners drove the same 10 worlds
     assert m["DCO [m]"].tolist() == pytest.approx([1.0, 0.5])
     assert m["Disp"].tolist() == pytest.approx([6.5, 10.5])
@@ -95,4 +95,4 @@ def test_report_draws_the_section_and_notes_old_ledgers(ev, tmp_path):
 
 
 def test_labels_cover_the_metrics():
-    assert set(difficulty.LABELS) == set(METRICS) == set(difficulty.SHORT)
+    assert set(by_difficulty.LABELS) == set(METRICS) == set(by_difficulty.SHORT)

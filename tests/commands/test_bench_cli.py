@@ -48,8 +48,8 @@ def test_figures_agree_with_each_other(bench):
 
 def test_replaying_the_recorded_commands_drives_the_same_episode():
     from navtuner_cli.config import load_spec
-    from navtuner_cli.experiment.bench import planners_free_run
     from navtuner_cli.experiment.episode import simulate
+    from navtuner_cli.experiment.performance import planners_free_run
 
     spec = load_spec(["world=maze", "obstacles.fraction=1.0", "seed=3", "episode.timeout=12"])
     run = simulate(spec)

@@ -68,7 +68,7 @@ def interrupt_when(args: list[str], ready, timeout: float = 300.0) -> tuple[int,
     return proc.returncode, out, err
 
 
-def _one_line(err: str) -> str:
+def error_line(err: str) -> str:
     lines = [ln for ln in err.strip().splitlines() if ln.strip()]
     assert len(lines) == 1 and "Traceback" not in err, err
     return lines[0]
@@ -94,7 +94,7 @@ def test_sweep_ctrl_c_keeps_finished_episodes_and_resumes(tmp_path, capsys, back
     ]
     code, out, err = interrupt_when(["sweep", "-q", *args], lambda: _records(run) >= 4)
     assert code == 130 and out == ""
-    line = _one_line(err)
+    line = error_line(err)
     assert line.startswith("interrupted: finished episodes are kept in the ledger;")
     assert "`navtuner sweep -q paths.runs_dir=" in line and "runs the rest" in line
     before = _records(run)
@@ -121,7 +121,7 @@ def test_collect_ctrl_c_writes_no_outputs_and_resumes(tmp_path, capsys):
         ["collect", "-q", *args], lambda: _records(run / "max_depth") >= 2
     )
     assert code == 130
-    assert _one_line(err).startswith("interrupted: finished episodes are kept in the ledger;")
+    assert error_line(err).startswith("interrupted: finished episodes are kept in the ledger;")
     assert not any((run / f).exists() for f in ("dataset.npz", "best_values.json"))
     before = _records(run / "max_depth")
     code, out, err = _run(["collect", "-q", *args, "executor.n_jobs=1"], capsys)
@@ -135,7 +135,7 @@ def crafted_collection(tmp_path):
     """dataset.npz and best_values.json of a stand-in collection (no simulation)."""
     from test_collect import crafted_overrides
 
-    from navtuner_cli.learn.collect import run_collect
+    from navtuner_cli.pipelines.collection import run_collect
 
     runs = tmp_path / "runs"
     run_collect(crafted_overrides(runs), quiet=True)
@@ -151,7 +151,7 @@ def test_train_supervised_ctrl_c_saves_nothing_of_the_interrupted_model(crafted_
     out_dir = run / "models" / "classifier_linear"
     code, out, err = interrupt_when(args, lambda: any(out_dir.glob(".train_log.csv.*")))
     assert code == 130
-    line = _one_line(err)
+    line = error_line(err)
     assert line.startswith("interrupted: classifier_linear was not saved;")
     assert "trains again" in line
     assert not (run / "models").exists()  # no model, no log, no empty folders
@@ -170,7 +170,7 @@ def test_report_ctrl_c_leaves_the_previous_report(tmp_path, capsys):
         lambda: any(tmp_path.glob(".rep.partial-*/*.csv")),
     )
     assert code == 130
-    assert _one_line(err).startswith("interrupted: no report file was changed;")
+    assert error_line(err).startswith("interrupted: no report file was changed;")
     assert {p.name: p.stat().st_mtime_ns for p in dest.iterdir()} == before
     assert not list(tmp_path.glob(".rep.partial-*"))
 
@@ -184,7 +184,7 @@ TINY_DQN = [
 
 @pytest.mark.slow  # real rollouts in two actor processes
 def test_train_dqn_ctrl_c_stops_the_actors_and_resumes(tmp_path):
-    from navtuner_cli.learn.train_dqn import prepare, train
+    from navtuner_cli.pipelines.dqn_training import prepare, train
     from navtuner_cli.policy import checkpoint
 
     runs = tmp_path / "runs"
@@ -193,7 +193,7 @@ def test_train_dqn_ctrl_c_stops_the_actors_and_resumes(tmp_path):
     args = ["train", "dqn", "-q", *TINY_DQN, "tuner.dqn.rollouts=200", f"paths.runs_dir={runs}"]
     code, out, err = interrupt_when(args, state.is_file, timeout=600)
     assert code == 130
-    line = _one_line(err)
+    line = error_line(err)
     assert line.startswith("interrupted: `navtuner train dqn -q tuner=dqn_2d_scratch")
     assert line.endswith("resumes from the last checkpoint (one every 1 rollouts)")
     assert not [p for p in out_dir.iterdir() if p.name.startswith(".")]  # no temporary files

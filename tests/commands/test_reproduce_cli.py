@@ -13,8 +13,12 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from test_sweep_cli import _run  # noqa: E402
 
-from navtuner_cli import reproduce as R  # noqa: E402
 from navtuner_cli.errors import NavTunerError  # noqa: E402
+from navtuner_cli.pipelines import study as R  # noqa: E402
+from navtuner_cli.pipelines.study import plans as study_plan  # noqa: E402
+from navtuner_cli.pipelines.study import rates as study_rates  # noqa: E402
+from navtuner_cli.pipelines.study import runner as study_run  # noqa: E402
+from navtuner_cli.vocab import SUPERVISED_PRESETS  # noqa: E402
 
 PAPER_TUNERS = {
     "fixed", "oracle", "classifier_linear", "classifier_mlp", "classifier_cnn",
@@ -94,7 +98,7 @@ def test_extra_tuner_and_workers_reach_the_plan(tmp_path, capsys):
     assert set(p["projected_s_per_workers"]) == {"3", "5"}
     study = R.plan("smoke", tmp_path / "s", [f"paths.runs_dir={tmp_path / 'runs'}"], ["static"])
     assert study.inputs == {"inputs/static/static_best.json": str(search / "static_best.json")}
-    R._copy_inputs(study)  # what a run does first: the study keeps the file it evaluates
+    study_run._copy_inputs(study)  # what a run does first: the study keeps the file it evaluates
     assert (tmp_path / "s" / "inputs" / "static" / "static_best.json").read_text() == "{}"
 
 
@@ -155,10 +159,10 @@ def test_evaluation_seeds_overlapping_a_collection_are_refused(tmp_path):
 
     collect = {"seed_start": 299999, "runs": 2}
     with pytest.raises(NavTunerError, match="overlap the collection seeds"):
-        R._check_seed_ranges(300000, 1, collect, study.units, compose([]))
+        study_plan._check_seed_ranges(300000, 1, collect, study.units, compose([]))
     with pytest.raises(NavTunerError, match="overlap the DQN training seeds"):
-        R._check_seed_ranges(2**30 - 1, 5, {"seed_start": 0, "runs": 1}, study.units, compose([]))
-    R._check_seed_ranges(300000, 1, {"seed_start": 0, "runs": 50}, study.units, compose([]))
+        study_plan._check_seed_ranges(2**30 - 1, 5, {"seed_start": 0, "runs": 1}, study.units, compose([]))
+    study_plan._check_seed_ranges(300000, 1, {"seed_start": 0, "runs": 50}, study.units, compose([]))
 
 
 def test_measured_rates_replace_the_reference_and_scale_with_workers(tmp_path):
@@ -179,7 +183,7 @@ def test_measured_rates_replace_the_reference_and_scale_with_workers(tmp_path):
     maze_eps = sum(u.episodes for u in study.units if u.info.get("world") == "maze")
     one, two = after["projected_s_per_workers"]["1"], after["projected_s_per_workers"]["2"]
     # Episodes split over workers; the maze's share halves from 1 to 2 workers.
-    ref = R.rates(runs)
+    ref = study_rates.rates(runs)
     others = sum(
         ref[c.key]["rate"] * c.amount
         for u in study.units for c in u.costs if c.parallel and c.key != "evaluate:maze@300"
@@ -190,11 +194,11 @@ def test_measured_rates_replace_the_reference_and_scale_with_workers(tmp_path):
 def test_a_rate_scaled_from_another_time_limit_is_shown_as_used(tmp_path, monkeypatch):
     runs = tmp_path / "runs"
     study = R.plan("paper", runs / "paper", [f"paths.runs_dir={runs}"])
-    table = R.rates(runs)
+    table = study_rates.rates(runs)
     # Only a rate at half the time limit: projected at twice its seconds per episode.
     del table["evaluate:maze@300"]
     table["evaluate:maze@150"] = {"rate": 0.25, "amount": 0.0, "source": "reference"}
-    monkeypatch.setattr(R, "rates", lambda runs: table)
+    monkeypatch.setattr(study_rates, "rates", lambda runs: table)
     rate = R.projection(study, (1,))["rates"]["evaluate:maze@300"]
     assert rate["s_per_unit"] == pytest.approx(0.5)
     assert rate["source"] == "reference (scaled from evaluate:maze@150)"
@@ -206,11 +210,11 @@ def _stand_ins(monkeypatch, calls, fail_at=None):
             if unit.name == fail_at:
                 raise KeyboardInterrupt
             calls.append(unit.name)
-            return f"ran {unit.name}", [R._measure(f"{stage}:x", 2, 1.0, 1)]
+            return f"ran {unit.name}", [study_run._measure(f"{stage}:x", 2, 1.0, 1)]
 
         return runner
 
-    monkeypatch.setattr(R, "_RUNNERS", {s: make(s) for s in R.STAGES})
+    monkeypatch.setattr(study_run, "_RUNNERS", {s: make(s) for s in R.STAGES})
 
 
 def test_units_run_once_and_an_interrupted_study_resumes_at_the_unit(tmp_path, monkeypatch):
@@ -303,7 +307,7 @@ def test_failed_episodes_leave_the_unit_unfinished_and_run_again(tmp_path, monke
     monkeypatch.setattr(sweep, "plan_sweep", plan_sweep)
     monkeypatch.setattr(sweep, "execute", lambda p, **kw: SimpleNamespace(errors=1, run_dir="d"))
     with pytest.raises(NavTunerError, match="1 episodes of evaluate/.* the failed ones run again"):
-        R._run_evaluate(study, unit, True, "cmd")
+        study_run._run_evaluate(study, unit, True, "cmd")
     assert seen == [True]  # the rerun retries what raised
 
 
@@ -317,7 +321,7 @@ def test_smoke_scale_end_to_end(tmp_path, capsys):
     assert len(state["units"]) == 17 and all(u["done"] for u in state["units"].values())
     col = out / "collect_smoke"
     assert (col / "dataset.npz").is_file() and (col / "best_values.json").is_file()
-    for preset in R.SUPERVISED_PRESETS:
+    for preset in SUPERVISED_PRESETS:
         assert (col / "models" / preset / "model.pt").is_file()
     for preset in ("dqn_2d_scratch", "dqn_2d_warm", "dqn_7d", "dqn_2d_long"):
         d = out / f"train_{preset}" / "models" / preset

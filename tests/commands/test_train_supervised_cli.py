@@ -15,7 +15,7 @@ import pytest
 
 from navtuner_cli import params as P
 from navtuner_cli.cli import main
-from navtuner_cli.commands.train_supervised import SUPERVISED_PRESETS
+from navtuner_cli.vocab import SUPERVISED_PRESETS
 
 
 def _run(argv, capsys) -> tuple[int, str, str]:
@@ -39,7 +39,7 @@ TINY = [
 @pytest.fixture(scope="module")
 def tiny(tmp_path_factory):
     """A real collection: 2 parameters x 2 rho x 2 bins x 2 seeds = 16 episodes."""
-    from navtuner_cli.learn.collect import run_collect
+    from navtuner_cli.pipelines.collection import run_collect
 
     runs = tmp_path_factory.mktemp("train") / "runs"
     report = run_collect([f"paths.runs_dir={runs}", *TINY], quiet=True)

@@ -6,7 +6,7 @@ import pytest
 
 from navtuner_cli.config import compose, conf_dir
 from navtuner_cli.errors import NavTunerError
-from navtuner_cli.experiment.grid import expand, format_value
+from navtuner_cli.experiment.cells import expand, format_value
 
 
 def _expand(*overrides):

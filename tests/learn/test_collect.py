@@ -18,8 +18,8 @@ from navtuner_cli import params as P
 from navtuner_cli.config import compose
 from navtuner_cli.errors import NavTunerError
 from navtuner_cli.experiment.result import EpisodeResult
-from navtuner_cli.learn import collect as C
 from navtuner_cli.learn import dataset as D
+from navtuner_cli.pipelines import collection as C
 
 HERE = Path(__file__).resolve().parent
 if str(HERE) not in sys.path:

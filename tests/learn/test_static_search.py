@@ -23,10 +23,10 @@ from static_episodes import landscape  # noqa: E402 (puts tests/experiment on th
 from sweep_helpers import cli_cmd, ledger_count, worker_env  # noqa: E402
 
 from navtuner_cli import params as P  # noqa: E402
-from navtuner_cli import staticbest  # noqa: E402
 from navtuner_cli.cli import app  # noqa: E402
 from navtuner_cli.experiment.ledger import Ledger  # noqa: E402
-from navtuner_cli.learn.static_search import run_static  # noqa: E402
+from navtuner_cli.pipelines.static_search import run_static  # noqa: E402
+from navtuner_cli.policy import static_best  # noqa: E402
 from navtuner_cli.spec import EpisodeSpec  # noqa: E402
 
 
@@ -66,7 +66,7 @@ def _by_hand(study_dir: Path) -> dict:
 def test_tiny_search_writes_a_valid_file_with_the_best_trial(runs):
     report = run_static(_base(runs, seeds=8, seed_start=20000), quiet=True)
     root = runs / "static"
-    table = staticbest.read(root / "static_best.json")  # validates the format
+    table = static_best.read(root / "static_best.json")  # validates the format
     (entry,) = table["entries"]
     assert entry["study"] == "maze_f1" and entry["world"] == "maze"
     assert (entry["placement"], entry["rho"], entry["fractions"]) == ("uniform", 1.0, [1.0])
@@ -105,7 +105,7 @@ def test_tiny_search_writes_a_valid_file_with_the_best_trial(runs):
     assert [(t.number, t.params) for t in trials[:6]] == first
     assert [t.number for t in trials] == list(range(8))
     assert report.ran <= 2 * 8
-    assert staticbest.read(root / "static_best.json")["entries"][0]["trials"] == 8
+    assert static_best.read(root / "static_best.json")["entries"][0]["trials"] == 8
 
 
 def test_per_world_pools_levels_and_the_7d_space(runs):
@@ -113,7 +113,7 @@ def test_per_world_pools_levels_and_the_7d_space(runs):
         _base(runs, trials=2, batch=2, seeds=3, space="7d", per="world", levels="[0.5,1.0]"),
         quiet=True,
     )
-    (entry,) = staticbest.read(runs / "static" / "static_best.json")["entries"]
+    (entry,) = static_best.read(runs / "static" / "static_best.json")["entries"]
     assert entry["study"] == "maze" and entry["per"] == "world"
     assert entry["fractions"] == [0.5, 1.0] and entry["objective"]["episodes"] == 6
     assert set(entry["params"]) == set(P.NAMES)
@@ -168,7 +168,7 @@ def test_resume_after_kill_continues_the_same_study(runs):
     for rec in recs[:5]:
         expected = landscape(EpisodeSpec.from_dict(rec["spec"])).outcome
         assert rec["result"]["outcome"] == expected
-    assert staticbest.read(runs / "static" / "static_best.json")["entries"][0]["trials"] == 6
+    assert static_best.read(runs / "static" / "static_best.json")["entries"][0]["trials"] == 6
 
 
 # ------------------------------------------------------------------ command line
@@ -213,16 +213,16 @@ def test_other_settings_under_the_same_name_are_refused_then_forced(runs, capsys
     assert "maze_f1: best of 1 trials (trial 0): d_LA 3, f_GP 1" in out
     code, _, err = _cli(["tune-static", "-q", *_base(runs, **small, space="7d")], capsys)
     assert code == 2 and "was run with other settings (space, names)" in err
-    assert staticbest.read(runs / "static" / "static_best.json")["space"] == "2d"
+    assert static_best.read(runs / "static" / "static_best.json")["space"] == "2d"
     code, _, err = _cli(["tune-static", "-q", "--force", *_base(runs, **small, space="7d")], capsys)
     assert code == 0, err
-    table = staticbest.read(runs / "static" / "static_best.json")
+    table = static_best.read(runs / "static" / "static_best.json")
     assert table["space"] == "7d" and table["entries"][0]["trials"] == 1
 
 
 def test_startup_sets_the_random_trials_before_tpe_models():
     from navtuner_cli.config import compose
-    from navtuner_cli.learn.static_search import _sampler, static_settings
+    from navtuner_cli.pipelines.static_search import _sampler, static_settings
 
     default = static_settings(compose(["static.trials=48"]))
     assert default["startup"] == 10  # min(10, trials // 3)

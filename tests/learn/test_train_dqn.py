@@ -10,7 +10,7 @@ import torch
 from navtuner_cli import params as P
 from navtuner_cli.errors import NavTunerError
 from navtuner_cli.learn.dqn import DQNAgent
-from navtuner_cli.learn.train_dqn import prepare, rollout_seeds, train
+from navtuner_cli.pipelines.dqn_training import prepare, rollout_seeds, train
 from navtuner_cli.policy import checkpoint
 
 # Rollouts of 6 s sim (decisions at 2 s and 4 s), one actor, a tiny network.
@@ -112,8 +112,8 @@ def test_another_config_under_the_same_name_is_refused(trained, tmp_path):
 
 
 def test_greedy_snapshots_and_their_evaluation(trained):
-    from navtuner_cli.learn import greedy_eval
-    from navtuner_cli.learn.train_dqn import snapshots
+    from navtuner_cli.pipelines import greedy_evaluation
+    from navtuner_cli.pipelines.dqn_training import snapshots
 
     setup, summary = trained
     snaps = snapshots(setup.out_dir)
@@ -125,7 +125,7 @@ def test_greedy_snapshots_and_their_evaluation(trained):
     first = torch.load(snaps[0][1], weights_only=True)["state"]["online"]
     assert all(torch.equal(final[k], last[k]) for k in final)
     assert not all(torch.equal(final[k], first[k]) for k in final)
-    ev = greedy_eval.evaluate(setup, quiet=True, plot=True)
+    ev = greedy_evaluation.evaluate(setup, quiet=True, plot=True)
     assert [int(r["rollout"]) for r in ev.rows] == [r for r, _ in snaps]
     assert all(int(r["episodes"]) == 2 for r in ev.rows)
     assert ev.episodes_run == len(snaps) * 2 + 4 * 2
@@ -133,7 +133,7 @@ def test_greedy_snapshots_and_their_evaluation(trained):
     assert sum(int(r["best"]) for r in ev.reference) == 1
     assert ev.curve_path is not None and ev.curve_path.stat().st_size > 0
     with open(ev.log_path, newline="") as fh:
-        assert list(csv.DictReader(fh))[0].keys() == set(greedy_eval.EVAL_COLUMNS)
+        assert list(csv.DictReader(fh))[0].keys() == set(greedy_evaluation.EVAL_COLUMNS)
     # Held-out seeds, the same for every snapshot and the reference.
     from navtuner_cli.experiment.ledger import Ledger
 
@@ -143,7 +143,7 @@ def test_greedy_snapshots_and_their_evaluation(trained):
         with Ledger(d, create=False) as ledger:
             assert {r["spec"]["seed"] for r in ledger.records()} == {90000, 90001}
     # A second call runs nothing new.
-    assert greedy_eval.evaluate(setup, quiet=True, plot=False).episodes_run == 0
+    assert greedy_evaluation.evaluate(setup, quiet=True, plot=False).episodes_run == 0
 
 
 def test_rollout_seeds_are_fixed_by_index():
@@ -189,7 +189,7 @@ def test_greedy_episodes_that_raised_run_again_and_stop_the_curve(tmp_path, monk
 
     from navtuner_cli.errors import NavTunerError
     from navtuner_cli.experiment import sweep
-    from navtuner_cli.learn import greedy_eval
+    from navtuner_cli.pipelines import greedy_evaluation
 
     seen = []
 
@@ -200,7 +200,7 @@ def test_greedy_episodes_that_raised_run_again_and_stop_the_curve(tmp_path, monk
     monkeypatch.setattr(sweep, "plan_sweep", plan_sweep)
     monkeypatch.setattr(sweep, "execute", lambda p, **kw: SimpleNamespace(errors=2, run_dir="d"))
     with pytest.raises(NavTunerError, match="2 greedy-evaluation episodes raised"):
-        greedy_eval._run([], tmp_path, True)
+        greedy_evaluation._run([], tmp_path, True)
     assert seen == [True]  # a curve point does not silently rest on fewer episodes
     monkeypatch.setattr(sweep, "execute", lambda p, **kw: SimpleNamespace(errors=0, run_dir="d"))
-    assert greedy_eval._run([], tmp_path, True) == 3
+    assert greedy_evaluation._run([], tmp_path, True) == 3

@@ -5,7 +5,7 @@ import pytest
 import torch
 
 from navtuner_cli.learn.dqn import EpsilonSchedule
-from navtuner_cli.learn.train_dqn import in_flight, policy_index, prepare, train
+from navtuner_cli.pipelines.dqn_training import in_flight, policy_index, prepare, train
 
 TINY2 = [
     "tuner=dqn_2d_scratch",

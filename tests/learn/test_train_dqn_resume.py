@@ -7,7 +7,7 @@ import subprocess
 import sys
 import time
 
-from navtuner_cli.learn.train_dqn import prepare, train
+from navtuner_cli.pipelines.dqn_training import prepare, train
 from navtuner_cli.policy import checkpoint
 
 TINY = [

@@ -5,9 +5,9 @@ import math
 
 import numpy as np
 import pytest
+from planner_warmup import warmup
 
 from navtuner_cli.nav.costmap import Costmap
-from navtuner_cli.nav.global_planner import warmup
 from navtuner_cli.worlds.grid import Grid
 
 

@@ -6,12 +6,13 @@ planner's dilation against an EDT threshold, and the per-cycle helpers
 
 import numpy as np
 import pytest
+from planner_warmup import warmup
 from scipy import ndimage
 
 from navtuner_cli.nav import _numba_costmap as _k
 from navtuner_cli.nav import _numba_search as _s
 from navtuner_cli.nav.costmap import Costmap, inflation_cost
-from navtuner_cli.nav.global_planner import GlobalPlanner, warmup
+from navtuner_cli.nav.global_planner import GlobalPlanner
 from navtuner_cli.nav.navigator import _path_ahead_blocked
 from navtuner_cli.nav.reference import inflated_blocked
 from navtuner_cli.worlds.grid import Grid

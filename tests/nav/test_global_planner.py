@@ -5,11 +5,12 @@ import math
 
 import numpy as np
 import pytest
+from planner_warmup import warmup
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
 from navtuner_cli.nav.costmap import Costmap
-from navtuner_cli.nav.global_planner import GlobalPlanner, grid_shortest_path, warmup
+from navtuner_cli.nav.global_planner import GlobalPlanner, grid_shortest_path
 from navtuner_cli.worlds.grid import Grid
 
 S2 = math.sqrt(2.0)

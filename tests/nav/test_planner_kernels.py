@@ -8,10 +8,11 @@ import math
 import numpy as np
 import pytest
 from numba import njit
+from planner_warmup import warmup
 
 from navtuner_cli.nav import _numba_search as _s
 from navtuner_cli.nav.costmap import Costmap
-from navtuner_cli.nav.global_planner import GlobalPlanner, warmup
+from navtuner_cli.nav.global_planner import GlobalPlanner
 from navtuner_cli.worlds.grid import Grid
 
 _DY = np.array([0, 0, 1, -1, 1, 1, -1, -1], dtype=np.int64)

@@ -4,8 +4,8 @@ import math
 
 import numpy as np
 import pytest
+from planner_warmup import warmup
 
-from navtuner_cli.nav.global_planner import warmup
 from navtuner_cli.nav.reference import distance_to_path, inflated_blocked, reference_path
 from navtuner_cli.worlds.grid import Grid
 

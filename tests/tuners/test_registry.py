@@ -6,10 +6,10 @@ import pytest
 from tuner_helpers import context, observation, save_dqn, save_supervised, write_table
 
 from navtuner_cli import params as P
-from navtuner_cli import staticbest
 from navtuner_cli.config import conf_dir, load_spec
 from navtuner_cli.errors import NavTunerError
 from navtuner_cli.params import Params
+from navtuner_cli.policy import static_best
 from navtuner_cli.spec import TunerSpec
 from navtuner_cli.tuners import registry
 from navtuner_cli.tuners.base import Tuner
@@ -74,8 +74,8 @@ def _artefacts(spec: TunerSpec, runs: Path) -> None:
         entry = {"world": "maze", "placement": "uniform", "rho": 1.0, "per": "world",
                  "fractions": [0.0], "params": {"max_depth": 1.5}, "objective": {}, "seeds": [0]}
         (runs / "static").mkdir(parents=True)
-        staticbest.write(runs / "static" / staticbest.FILENAME,
-                         {"format": staticbest.FORMAT, "entries": [entry]})  # fmt: skip
+        static_best.write(runs / "static" / static_best.FILENAME,
+                         {"format": static_best.FORMAT, "entries": [entry]})  # fmt: skip
 
 
 @pytest.mark.parametrize("name", PRESETS)

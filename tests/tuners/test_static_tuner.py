@@ -10,9 +10,9 @@ from tuner_helpers import context, observation
 from typer.testing import CliRunner
 
 from navtuner_cli import params as P
-from navtuner_cli import staticbest
 from navtuner_cli.cli import app
 from navtuner_cli.errors import NavTunerError
+from navtuner_cli.policy import static_best
 from navtuner_cli.spec import EpisodeSpec, ObstacleSpec, PlannerSpec, TunerSpec, WorldSpec
 from navtuner_cli.tuners import lookup
 from navtuner_cli.tuners.registry import make_tuner
@@ -34,7 +34,7 @@ def _entry(world, placement, params, rho=1.0, per="level", fractions=(1.0,)):
 
 
 TABLE = {
-    "format": staticbest.FORMAT,
+    "format": static_best.FORMAT,
     "entries": [
         _entry("maze", "uniform", {"max_depth": 1.5, "planner_frequency": 0.5}, rho=0.75),
         _entry("maze", "nonuniform", {"max_depth": 2.0, "planner_frequency": 0.25}),
@@ -110,7 +110,7 @@ def test_an_episode_no_entry_fits_is_refused_with_one_line(tmp_path, spec, words
     ("table", "words"),
     [
         ({"format": "other", "entries": []}, "format is not"),
-        ({"format": staticbest.FORMAT, "entries": []}, "no entries"),
+        ({"format": static_best.FORMAT, "entries": []}, "no entries"),
         (
             {**TABLE, "entries": [{**TABLE["entries"][0], "params": {"max_depth": 1.7}}]},
             "max_depth=1.7 is not one of its bins",
@@ -143,7 +143,7 @@ def test_newest_file_under_runs_dir_when_unset_and_resolved_to_an_absolute_path(
 
 def test_a_real_episode_runs_with_the_static_values(tmp_path):
     path = _write(tmp_path / "static_best.json", {
-        "format": staticbest.FORMAT,
+        "format": static_best.FORMAT,
         "entries": [_entry("maze", "uniform", {"max_depth": 1.5, "planner_frequency": 0.25},
                            fractions=(0.0,))],
     })  # fmt: skip

@@ -13,9 +13,9 @@ from navtuner_cli.spec import ObstacleSpec, WorldSpec
 from navtuner_cli.worlds import raster
 from navtuner_cli.worlds.base import OBSTACLE_TYPES
 from navtuner_cli.worlds.build import build_world, world_from_spec
-from navtuner_cli.worlds.fixed import goal_choices, load_world_data
 from navtuner_cli.worlds.maze import maze_blocks, merge_blocks
 from navtuner_cli.worlds.obstacles import _Sampler, region_index
+from navtuner_cli.worlds.scene_data import goal_choices, load_world_data
 
 
 def _json(w):

@@ -57,7 +57,6 @@ finished training can be extended, or resumed with another actor count.
 from __future__ import annotations
 
 import csv
-import dataclasses
 import math
 import os
 import tempfile
@@ -71,16 +70,15 @@ import numpy as np
 
 from navtuner_cli import params as P
 from navtuner_cli.errors import NavTunerError
+from navtuner_cli.learn.training_world import TRAIN_WORLD, training_episode  # noqa: F401 - re-exported
+from navtuner_cli.runfolder import MODEL_FILE, SNAPSHOT_DIR
+from navtuner_cli.runfolder import TRAIN_CURVES_FILE as CURVES_FILE
+from navtuner_cli.runfolder import TRAIN_LOG_COLUMNS as LOG_COLUMNS  # noqa: F401 - re-exported
+from navtuner_cli.runfolder import TRAIN_LOG_FILE as LOG_FILE
+from navtuner_cli.runfolder import TRAIN_STATE_FILE as STATE_FILE
 from navtuner_cli.spec import EpisodeSpec
 
-# Fixed parts of a training episode, before the user's overrides.
-TRAIN_WORLD = ("world=maze", "world.layout=0", "obstacles=nonuniform", "obstacles.fraction=1.0")
 SR_WINDOW = 50  # rollouts in the logged success rate
-LOG_COLUMNS = ("rollout", "steps", "return", "outcome", "success", "sr_window", "epsilon", "loss", "lr")
-MODEL_FILE = "model.pt"
-STATE_FILE = "train_state.pt"
-LOG_FILE = "train_log.csv"
-CURVES_FILE = "train_curves.png"
 # Not part of the config hash: they change how long or how wide, not what is learnt.
 _UNHASHED = ("rollouts", "checkpoint_every", "actors", "eval_every", "eval_episodes", "eval_seed_start")
 
@@ -134,29 +132,11 @@ def prepare(overrides=(), name: str | None = None) -> TrainSetup:
             f"got tuner={tuner.name} of kind {tuner.kind!r}"
         )
     d = tuner.dqn
-    for key, value, ok in (
-        ("rollouts", d.rollouts, d.rollouts >= 1),
-        ("actors", d.actors, d.actors >= 1),
-        ("checkpoint_every", d.checkpoint_every, d.checkpoint_every >= 1),
-        ("train_every", d.train_every, d.train_every >= 1),
-        ("warm_rollouts", d.warm_rollouts, d.warm_rollouts >= 0),
-        ("episode_timeout", d.episode_timeout, d.episode_timeout > 0),
-        ("no_progress_timeout", d.no_progress_timeout, d.no_progress_timeout >= 0),
-        # The held-out seeds must end below the training rollouts' (the config
-        # table bounds each value alone).
-        ("eval_seed_start", d.eval_seed_start, 0 <= d.eval_seed_start < TRAIN_SEED_BASE - d.eval_episodes),
-    ):
-        if not ok:
-            raise NavTunerError(f"tuner.dqn.{key}={value} is out of range")
-    spec = dataclasses.replace(
-        spec,
-        episode=dataclasses.replace(
-            spec.episode,
-            timeout=float(d.episode_timeout),
-            no_progress_timeout=float(d.no_progress_timeout),
-            record_trace=False,
-        ),
-    )
+    # The config table bounds each value alone; the held-out seeds must also end
+    # below the training rollouts'.
+    if not d.eval_seed_start < TRAIN_SEED_BASE - d.eval_episodes:
+        raise NavTunerError(f"tuner.dqn.eval_seed_start={d.eval_seed_start} is out of range")
+    spec = training_episode(spec, record_trace=False)
     name = check_sweep_name(name or f"train_{tuner.name}")
     runs = runs_dir(cfg)
     table = None
@@ -360,7 +340,6 @@ class Trainer:
         return row
 
 
-SNAPSHOT_DIR = "snapshots"
 
 
 def snapshot_path(out_dir: Path, rollouts: int) -> Path:
@@ -492,7 +471,11 @@ def train(
         trainer.close()
     curves = None
     if plot and trainer.rows:
-        curves = plot_curves(trainer.rows, setup.out_dir / CURVES_FILE, setup.spec.tuner.name)
+        from analysis.training_curves import plot_training_curves
+
+        curves = plot_training_curves(
+            trainer.rows, setup.out_dir / CURVES_FILE, setup.spec.tuner.name, window=SR_WINDOW
+        )
     last = trainer.rows[-1] if trainer.rows else {}
     return TrainSummary(
         out_dir=setup.out_dir,
@@ -520,39 +503,22 @@ def _read_log(path: Path) -> list[dict]:
     return rows
 
 
-def plot_curves(rows: list[dict], path: Path, title: str = "") -> Path:
-    """Return, success rate over the window, epsilon and loss per rollout, to a PNG."""
-    import matplotlib
+def train_with_progress(setup: TrainSetup, *, force: bool = False, quiet: bool = False) -> TrainSummary:
+    """`train` with a progress bar on stderr (rollouts done, SR over the window, epsilon)."""
+    from navtuner_cli.progress import progress_bar
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    progress, task = progress_bar(
+        setup.spec.tuner.name, setup.spec.tuner.dqn.rollouts, quiet, {"sr": "SR", "eps": "eps"}
+    )
 
-    def col(name):
-        return np.array([float(r[name]) if r[name] != "" else np.nan for r in rows])
+    def on_rollout(row: dict, summary: dict) -> None:
+        if progress is not None:
+            progress.update(
+                task, completed=int(row["rollout"]), sr=row["sr_window"], eps=row["epsilon"]
+            )
 
-    x = col("rollout")
-    ret = col("return")
-    k = min(SR_WINDOW, len(ret))
-    smooth = np.convolve(ret, np.ones(k) / k, mode="valid")
-    fig, axes = plt.subplots(4, 1, figsize=(7, 9), sharex=True)
-    axes[0].plot(x, ret, ".", ms=2, alpha=0.4, label="per rollout")
-    axes[0].plot(x[k - 1 :], smooth, lw=1.5, label=f"mean of {k}")
-    axes[0].set_ylabel("return")
-    axes[0].legend(loc="lower right", fontsize=8)
-    axes[1].plot(x, col("sr_window"))
-    axes[1].set_ylabel(f"SR (last {SR_WINDOW})")
-    axes[1].set_ylim(-0.02, 1.02)
-    axes[2].plot(x, col("epsilon"))
-    axes[2].set_ylabel("epsilon")
-    loss = col("loss")
-    axes[3].plot(x, loss)
-    axes[3].set_ylabel("loss")
-    if np.nanmin(loss, initial=np.inf) > 0:
-        axes[3].set_yscale("log")
-    axes[3].set_xlabel("rollout")
-    fig.suptitle(title)
-    fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    try:
+        return train(setup, force=force, on_rollout=on_rollout)
+    finally:
+        if progress is not None:
+            progress.stop()

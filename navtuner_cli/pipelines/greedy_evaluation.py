@@ -30,15 +30,13 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from navtuner_cli.errors import NavTunerError
-from navtuner_cli.learn.train_dqn import TRAIN_WORLD, TrainSetup, snapshots
+from navtuner_cli.pipelines.dqn_training import TRAIN_WORLD, TrainSetup, snapshots
+from navtuner_cli.runfolder import EVAL_COLUMNS, EVAL_LOG  # noqa: F401 - re-exported
+from navtuner_cli.runfolder import EVAL_REFERENCE_COLUMNS as REFERENCE_COLUMNS
+from navtuner_cli.runfolder import EVAL_REFERENCE_FILE as REFERENCE_FILE
+from navtuner_cli.runfolder import GREEDY_CURVE_FILE as CURVE_FILE
 
 REFERENCE_AXES = {"tuner.params.max_depth": [1.5, 3.0], "tuner.params.planner_frequency": [0.5, 1.0]}
-EVAL_LOG = "eval_log.csv"
-REFERENCE_FILE = "eval_reference.csv"
-CURVE_FILE = "greedy_curve.png"
-EVAL_COLUMNS = ("rollout", "episodes", "successes", "sr", "sr_lo", "sr_hi", "spl")
-REFERENCE_COLUMNS = ("config", "max_depth", "planner_frequency", "episodes", "successes", "sr",
-                     "sr_lo", "sr_hi", "dv", "best")  # fmt: skip
 
 
 @dataclass
@@ -65,7 +63,7 @@ def _episode_overrides(setup: TrainSetup) -> list[str]:
 
 
 def _reference_overrides(setup: TrainSetup) -> list[str]:
-    from navtuner_cli.experiment.grid import format_value
+    from navtuner_cli.experiment.cells import format_value
 
     # Tuner settings of the training do not reach the fixed reference, so every
     # training with the same episodes shares it.
@@ -166,7 +164,11 @@ def evaluate(setup: TrainSetup, quiet: bool = False, plot: bool = True) -> Greed
     out = setup.out_dir
     _write_csv(out / EVAL_LOG, EVAL_COLUMNS, rows)
     _write_csv(out / REFERENCE_FILE, REFERENCE_COLUMNS, reference)
-    curve = plot_curve(rows, reference, out / CURVE_FILE, setup.spec.tuner.name) if plot else None
+    curve = None
+    if plot:
+        from analysis.training_curves import plot_greedy_curve
+
+        curve = plot_greedy_curve(rows, reference, out / CURVE_FILE, setup.spec.tuner.name)
     return GreedyEval(out / EVAL_LOG, out / REFERENCE_FILE, curve, rows, reference, ran)
 
 
@@ -178,39 +180,3 @@ def _write_csv(path: Path, columns, rows) -> None:
         w.writerows(rows)
     os.chmod(tmp, 0o644)
     os.replace(tmp, path)
-
-
-def draw_greedy_curve(ax, rows, reference, label: str = "greedy", color=None) -> None:
-    """Greedy SR per snapshot (95 % Wilson bars) and the reference levels on `ax`."""
-    x = [int(r["rollout"]) for r in rows if r["sr"] != ""]
-    sr = [100 * float(r["sr"]) for r in rows if r["sr"] != ""]
-    lo = [100 * float(r["sr_lo"]) for r in rows if r["sr"] != ""]
-    hi = [100 * float(r["sr_hi"]) for r in rows if r["sr"] != ""]
-    err = [[s - a for s, a in zip(sr, lo, strict=True)], [b - s for s, b in zip(sr, hi, strict=True)]]
-    line = ax.errorbar(x, sr, yerr=err, marker="o", ms=4, capsize=2, label=label, color=color)
-    for r in reference:
-        if int(r["dv"]) or int(r["best"]):
-            name = "DV" if int(r["dv"]) else f"best fixed ({r['config']})"
-            ax.axhline(100 * float(r["sr"]), ls="--" if int(r["dv"]) else ":", lw=1,
-                       color=line[0].get_color() if color else ("0.3" if int(r["dv"]) else "0.55"),
-                       label=name)  # fmt: skip
-    ax.set_xlabel("training rollouts")
-    ax.set_ylabel("greedy SR (%)")
-    ax.set_ylim(0, 100)
-    ax.legend(fontsize=7, loc="lower right")
-
-
-def plot_curve(rows, reference, path: Path, title: str = "") -> Path:
-    """Greedy SR per snapshot with 95 % Wilson bars, DV and best-fixed levels."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(7, 3.6))
-    draw_greedy_curve(ax, rows, reference, label=title)
-    ax.set_title(f"{title}: greedy policy on held-out training episodes")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path

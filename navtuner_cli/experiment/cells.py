@@ -18,8 +18,9 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from navtuner_cli.config import compose, conf_dir, episode_spec
+from navtuner_cli.config import compose, episode_spec
 from navtuner_cli.errors import NavTunerError
+from navtuner_cli.paths import conf_dir
 from navtuner_cli.spec import EpisodeSpec
 
 _OPTION = re.compile(r"^[A-Za-z0-9_][A-Za-z0-9_./-]*$")
@@ -189,18 +190,18 @@ def _cell_spec(group_cfg, key_values: list[tuple[_Axis, Any]]) -> EpisodeSpec:
 
     from omegaconf import OmegaConf
 
-    from navtuner_cli.config import _one_line
+    from navtuner_cli.config import error_line
 
     cfg = copy.deepcopy(group_cfg)
     for axis, value in key_values:
         try:
             OmegaConf.update(cfg, axis.name, value, merge=True, force_add=axis.force_add)
         except Exception as exc:
-            raise NavTunerError(f"sweep.axes.{axis.name}={value!r}: {_one_line(exc)}") from None
+            raise NavTunerError(f"sweep.axes.{axis.name}={value!r}: {error_line(exc)}") from None
     try:
         OmegaConf.resolve(cfg)
     except Exception as exc:
-        raise NavTunerError(_one_line(exc)) from None
+        raise NavTunerError(error_line(exc)) from None
     return episode_spec(cfg)
 
 

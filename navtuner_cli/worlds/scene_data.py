@@ -44,7 +44,7 @@ class FixedWorldData:
 
 
 def data_path(data: str) -> Path:
-    from navtuner_cli.config import conf_dir
+    from navtuner_cli.paths import conf_dir
 
     p = Path(data).expanduser()
     if not p.is_absolute():

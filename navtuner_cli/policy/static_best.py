@@ -1,6 +1,6 @@
 """The static_best.json format: the best fixed parameters found per search cell.
 
-`navtuner tune-static` writes it (navtuner_cli.learn.static_search); the
+`navtuner tune-static` writes it (navtuner_cli.pipelines.static_search); the
 `static` tuner reads it (navtuner_cli.tuners.static). One file holds one entry
 per study: the world and obstacle condition it was searched in, the chosen
 parameters (the searched ones; the others stay at the planner's values), the
@@ -22,8 +22,8 @@ from pathlib import Path
 
 from navtuner_cli import params as P
 from navtuner_cli.errors import NavTunerError
+from navtuner_cli.runfolder import STATIC_BEST_FILE as FILENAME  # noqa: F401 - re-exported
 
-FILENAME = "static_best.json"
 FORMAT = "navtuner-static-best/1"
 PER = ("level", "world")
 _TOL = 1e-6

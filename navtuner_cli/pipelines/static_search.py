@@ -18,7 +18,7 @@ a setting drawn twice costs nothing the second time.
     runs/<name>/<study>/ledger.sqlite   every trial's episodes (a sweep ledger)
     runs/<name>/<study>/optuna.sqlite   the optuna storage of the study
     runs/<name>/<study>/config.yaml, meta.json, sweep.log
-    runs/<name>/static_best.json        the best setting per study (navtuner_cli.staticbest)
+    runs/<name>/static_best.json        the best setting per study (navtuner_cli.policy.static_best)
     runs/<name>/static_trials.csv       every trial: parameters, objective, state
     runs/<name>/static_search.png       optimisation history and parameter importances
 
@@ -40,12 +40,10 @@ from datetime import UTC, datetime
 from pathlib import Path
 
 from navtuner_cli import params as P
-from navtuner_cli import staticbest
 from navtuner_cli.errors import NavTunerError
-
-STORAGE_NAME = "optuna.sqlite"
-TRIALS_FILE = "static_trials.csv"
-FIGURE_STEM = "static_search"
+from navtuner_cli.policy import static_best
+from navtuner_cli.runfolder import STATIC_SEARCH_STEM as FIGURE_STEM
+from navtuner_cli.runfolder import STORAGE_NAME, TRIALS_FILE  # noqa: F401 - re-exported
 
 # Keys the search sets itself: the tuner is the trial's setting, the grid is
 # the cell's levels and seeds, and the world comes from static.worlds.
@@ -64,7 +62,7 @@ def _is_int(x) -> bool:
 
 
 def world_options() -> list[str]:
-    from navtuner_cli.config import conf_dir
+    from navtuner_cli.paths import conf_dir
 
     return sorted(p.stem for p in (conf_dir() / "world").glob("*.yaml"))
 
@@ -100,8 +98,8 @@ def static_settings(cfg) -> dict:
             raise NavTunerError("static.seeds lists a seed twice")
     else:
         raise NavTunerError(f"static.seeds must be a count >= 1 or a list of seeds, got {seeds!r}")
-    if c["per"] not in staticbest.PER:
-        raise NavTunerError(f"static.per must be one of {list(staticbest.PER)}, got {c['per']!r}")
+    if c["per"] not in static_best.PER:
+        raise NavTunerError(f"static.per must be one of {list(static_best.PER)}, got {c['per']!r}")
     worlds = list(c["worlds"] or [])
     known = world_options()
     if not worlds:
@@ -165,7 +163,7 @@ def study_name(world: str, fractions: list[float], per: str) -> str:
 
 def study_overrides(overrides: Sequence[str], s: dict, world: str, fractions: list[float]):
     """The sweep-engine overrides of one study's base grid (DV, every level x seed)."""
-    from navtuner_cli.experiment.grid import format_value
+    from navtuner_cli.experiment.cells import format_value
 
     ovs = [
         *overrides,
@@ -253,8 +251,8 @@ def plan_static(
 ) -> StaticPlan:
     """Validate a whole search (every study, its grid and storage), writing nothing."""
     from navtuner_cli.config import compose, normalize_overrides, runs_dir
+    from navtuner_cli.experiment.cells import axes_of
     from navtuner_cli.experiment.executors import make_executor
-    from navtuner_cli.experiment.grid import axes_of
     from navtuner_cli.experiment.sweep import check_group_root, plan_sweep
 
     overrides = normalize_overrides(list(overrides))
@@ -616,11 +614,11 @@ def finish(plan: StaticPlan, ran: int, errors: int, wall: float, command: str) -
     tmp = csv.with_name(f".{csv.name}.tmp")
     pd.DataFrame(rows).to_csv(tmp, index=False)
     tmp.replace(csv)
-    best_path = plan.root / staticbest.FILENAME
+    best_path = plan.root / static_best.FILENAME
     figure = None
     if entries:
         table = {
-            "format": staticbest.FORMAT,
+            "format": static_best.FORMAT,
             "name": plan.name,
             "space": s["space"],
             "per": s["per"],
@@ -628,7 +626,7 @@ def finish(plan: StaticPlan, ran: int, errors: int, wall: float, command: str) -
             "command": command,
             "entries": entries,
         }
-        staticbest.write(best_path, table)
+        static_best.write(best_path, table)
         lines.append(f"static settings -> {best_path}")
         figure = _figure(plan.root, table, pd.read_csv(csv))
     lines.insert(

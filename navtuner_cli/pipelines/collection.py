@@ -8,14 +8,14 @@ uniform-density mazes with `collect.obstacles` obstacles. The same seeds are
 used in every cell, so the bins of one rho are compared on the same start,
 goal and obstacles.
 
-Each episode runs `collect_episode`, which records the tuner observation every
+Each episode runs `learn.dataset.collect_episode`, which records the tuner observation every
 `episode.tuner_period` (2 s) into its ledger record (see `learn.dataset`).
 After the sweeps:
 
     runs/<name>/dataset.npz        one row per sample (learn.dataset.export)
     runs/<name>/best_values.json   per rho the best bin of each parameter:
                                    highest SR, ties by mean path length then mean
-                                   time (analysis.bestvalues / analysis.metrics)
+                                   time (analysis.value_selection / analysis.metrics)
     runs/<name>/best_values.png    the best-value curves (paper Fig. 4)
 
 Rerunning the same collection skips finished episodes and rewrites the three
@@ -31,29 +31,13 @@ from pathlib import Path
 
 from navtuner_cli import params as P
 from navtuner_cli.errors import NavTunerError
-from navtuner_cli.experiment.result import EpisodeResult
-from navtuner_cli.spec import EpisodeSpec
-
-BEST_VALUES_FILE = "best_values.json"
-FIGURE_STEM = "best_values"
+from navtuner_cli.runfolder import BEST_VALUES_FILE  # noqa: F401 - re-exported
+from navtuner_cli.runfolder import BEST_VALUES_STEM as FIGURE_STEM
 
 # Keys the collection sets itself; a user override of them would silently
 # change what the best values mean.
 _OWNED_PREFIXES = ("tuner", "sweep", "seed")
 _OWNED_KEYS = ("obstacles.rho", "obstacles.count", "obstacles.fraction", "obstacles.placement")
-
-
-def collect_episode(spec: EpisodeSpec) -> EpisodeResult:
-    """`run_episode` that also keeps the tuner observations, in `result.extra["samples"]`."""
-    from navtuner_cli.experiment.episode import simulate
-    from navtuner_cli.learn.dataset import encode_samples
-
-    run = simulate(spec, record_samples=True)
-    result = run.result
-    result.extra["samples"] = encode_samples(
-        run.samples, int(spec.planner.egocircle_bins), int(spec.sensor.rays)
-    )
-    return result
 
 
 # ------------------------------------------------------------------ planning
@@ -179,7 +163,7 @@ def collect_settings(cfg) -> dict:
 
 def sweep_overrides(overrides: Sequence[str], s: dict, param: str) -> list[str]:
     """The sweep-engine overrides of the single-coordinate sweep of `param`."""
-    from navtuner_cli.experiment.grid import format_value
+    from navtuner_cli.experiment.cells import format_value
 
     axes = {"obstacles.rho": s["rhos"], f"tuner.params.{param}": s["bins"][param]}
     ovs = [
@@ -210,8 +194,8 @@ def plan_collect(
 ) -> CollectPlan:
     """Validate a whole collection (every sweep, every cell), writing nothing."""
     from navtuner_cli.config import compose, runs_dir
+    from navtuner_cli.experiment.cells import axes_of
     from navtuner_cli.experiment.executors import make_executor
-    from navtuner_cli.experiment.grid import axes_of
     from navtuner_cli.experiment.sweep import check_group_root, plan_sweep
 
     overrides = normalize_overrides(overrides)
@@ -280,13 +264,13 @@ def execute_collect(plan: CollectPlan, *, quiet: bool = False, command: str = ""
 def write_outputs(run_dir: Path, parameters) -> tuple[Path, int, Path, Path, dict]:
     """dataset.npz, best_values.json and best_values.png from the ledgers of `parameters`."""
     import analysis
-    from analysis import bestvalues, figures
+    from analysis import figures, value_selection
     from navtuner_cli.learn import dataset
 
     data_path, n = dataset.export(run_dir, parameters)
     df = analysis.load([run_dir / p for p in parameters])
-    table = bestvalues.build(df, list(parameters))
-    bv_path = bestvalues.write(run_dir / BEST_VALUES_FILE, table)
+    table = value_selection.build(df, list(parameters))
+    bv_path = value_selection.write(run_dir / BEST_VALUES_FILE, table)
     fig = figures.best_values(table)
     (fig_path,) = figures.save(fig, run_dir / FIGURE_STEM, formats=("png",))
     return data_path, n, bv_path, fig_path, table

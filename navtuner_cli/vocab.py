@@ -1,0 +1,23 @@
+"""The tuner vocabulary: kinds, architectures, observations and the study's presets.
+
+One home for the names that config validation, the tuner registry, the networks,
+the trainings and the study all speak; a preset listed here has its file in
+conf/tuner/<preset>.yaml (a test keeps the two in step).
+"""
+
+from __future__ import annotations
+
+from itertools import product
+
+# Tuner kinds (tuner.kind) that load a trained model, and those whose inputs the study
+# makes whatever the preset (best values for the oracle; nothing for fixed).
+LEARNED_KINDS = ("classifier", "regressor", "dqn")
+SUPERVISED_KINDS = ("classifier", "regressor")
+MADE_BY_STUDY_KINDS = ("fixed", "oracle")
+
+ARCHS = ("linear", "mlp", "cnn")  # tuner.arch of a supervised tuner
+INITS = ("scratch", "warm")  # tuner.init of a DQN tuner
+OBSERVATIONS = ("egocircle", "scan")  # tuner.observation
+
+# The six supervised presets the paper trains: classifier / regressor x linear, mlp, cnn.
+SUPERVISED_PRESETS = tuple(f"{k}_{a}" for k, a in product(SUPERVISED_KINDS, ARCHS))
