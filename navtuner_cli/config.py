@@ -340,6 +340,50 @@ def _fixed_params(key: str, value) -> None:
         raise NavTunerError(f"{key}: {exc}") from None
 
 
+def _is_count(x) -> bool:
+    return isinstance(x, int) and not isinstance(x, bool)
+
+
+def _once_each(key: str, value, what: str) -> None:
+    if len(set(value)) != len(value):
+        raise NavTunerError(f"{key} lists a {what} twice")
+
+
+def _seed_count_or_list(key: str, value) -> None:
+    """A count >= 1 (from the section's seed_start) or a non-empty list of seeds >= 0."""
+    if _is_count(value):
+        if value < 1:
+            raise NavTunerError(f"{key} must be a count >= 1 or a list, got {value}")
+    elif isinstance(value, list | tuple) and value:
+        if not all(_is_count(s) and s >= 0 for s in value):
+            raise NavTunerError(f"{key} must hold integers >= 0")
+        _once_each(key, value, "seed")
+    else:
+        raise NavTunerError(f"{key} must be a count >= 1 or a list of seeds, got {value!r}")
+
+
+def world_names() -> list[str]:
+    """The world presets of conf/world/."""
+    return sorted(p.stem for p in (conf_dir() / "world").glob("*.yaml"))
+
+
+def _known_worlds(key: str, value) -> None:
+    known = world_names()
+    for w in value:
+        if w not in known:
+            raise NavTunerError(f"{key}: unknown world {w!r}; choose from {known}")
+    _once_each(key, value, "world")
+
+
+def _fractions(key: str, value) -> None:
+    if not all(isinstance(f, int | float) and not isinstance(f, bool) and math.isfinite(f)
+               and 0.0 <= f <= 1.0 for f in value):  # fmt: skip
+        raise NavTunerError(
+            f"{key} must be a non-empty list of obstacle fractions in [0, 1], got {list(value)}"
+        )
+    _once_each(key, value, "level")
+
+
 def _tunable_rules() -> dict[str, Rule]:
     """The planner's 7 tunable parameters: within the span of their bins, as every
     tuner's values are (`params.validate`)."""
@@ -496,11 +540,11 @@ def _rules() -> dict[str, Rule]:
         "static.space": OneOf("2d", "7d"),
         "static.trials": COUNT,
         "static.batch": COUNT,
-        "static.seeds": Rule("any"),  # a count or a list: static_search.static_settings
+        "static.seeds": Rule("any", check=_seed_count_or_list),
         "static.seed_start": Int(0),
         "static.per": OneOf("level", "world"),
-        "static.worlds": Rule("list", nonempty=True),  # names: static_search.static_settings
-        "static.levels": Rule("list", nonempty=True),  # fractions in [0, 1]: the same
+        "static.worlds": Rule("list", nonempty=True, check=_known_worlds),
+        "static.levels": Rule("list", nonempty=True, check=_fractions),
         "static.sampler_seed": Int(),
         "static.startup": Int(1, null=True),
         "static.timeout": Real(gt=0.0, null=True),

@@ -31,7 +31,6 @@ extends it.
 from __future__ import annotations
 
 import dataclasses
-import math
 import time
 import warnings
 from collections.abc import Callable, Sequence
@@ -53,74 +52,26 @@ _OWNED_KEYS = ("world", "obstacles.count", "obstacles.fraction")
 _IDENTITY = ("config_hash", "space", "names", "per", "fractions", "seeds")
 
 
-def _finite(x) -> bool:
-    return isinstance(x, int | float) and not isinstance(x, bool) and math.isfinite(x)
-
-
 def _is_int(x) -> bool:
     return isinstance(x, int) and not isinstance(x, bool)
 
 
-def world_options() -> list[str]:
-    from navtuner_cli.paths import conf_dir
-
-    return sorted(p.stem for p in (conf_dir() / "world").glob("*.yaml"))
-
-
 def static_settings(cfg) -> dict:
-    """The `static` section of a composed config, checked (NavTunerError on bad values)."""
+    """The `static` section of a composed config (its values were checked against the
+    config rule table when it was composed), as the search uses it."""
     from omegaconf import OmegaConf
 
-    from navtuner_cli.config import check_sweep_name
     from navtuner_cli.experiment.executors import resolve_fn
 
     c = OmegaConf.to_container(cfg.static, resolve=True)
-    name = check_sweep_name(str(c["name"]))
-    if c["space"] not in P.SPACES:
-        raise NavTunerError(f"static.space must be one of {sorted(P.SPACES)}, got {c['space']!r}")
-    for key, low in (("trials", 1), ("batch", 1)):
-        if not _is_int(c[key]) or c[key] < low:
-            raise NavTunerError(f"static.{key} must be an integer >= {low}, got {c[key]!r}")
-    startup = c.get("startup")
-    if startup is not None and (not _is_int(startup) or startup < 1):
-        raise NavTunerError(f"static.startup must be an integer >= 1 or null, got {startup!r}")
-    if not _is_int(c["seed_start"]) or c["seed_start"] < 0:
-        raise NavTunerError(f"static.seed_start must be an integer >= 0, got {c['seed_start']!r}")
+    name = str(c["name"])
     seeds = c["seeds"]
     if _is_int(seeds):
-        if seeds < 1:
-            raise NavTunerError(f"static.seeds must be a count >= 1 or a list, got {seeds}")
         seeds = list(range(c["seed_start"], c["seed_start"] + seeds))
-    elif isinstance(seeds, list) and seeds:
-        if not all(_is_int(s) and s >= 0 for s in seeds):
-            raise NavTunerError("static.seeds must hold integers >= 0")
-        if len(set(seeds)) != len(seeds):
-            raise NavTunerError("static.seeds lists a seed twice")
-    else:
-        raise NavTunerError(f"static.seeds must be a count >= 1 or a list of seeds, got {seeds!r}")
-    if c["per"] not in static_best.PER:
-        raise NavTunerError(f"static.per must be one of {list(static_best.PER)}, got {c['per']!r}")
-    worlds = list(c["worlds"] or [])
-    known = world_options()
-    if not worlds:
-        raise NavTunerError("static.worlds is empty: name at least one world")
-    for w in worlds:
-        if w not in known:
-            raise NavTunerError(f"static.worlds: unknown world {w!r}; choose from {known}")
-    if len(set(worlds)) != len(worlds):
-        raise NavTunerError("static.worlds lists a world twice")
-    levels = list(c["levels"] or [])
-    if not levels or not all(_finite(f) and 0.0 <= f <= 1.0 for f in levels):
-        raise NavTunerError(
-            f"static.levels must be a non-empty list of obstacle fractions in [0, 1], got {levels}"
-        )
-    if len(set(levels)) != len(levels):
-        raise NavTunerError("static.levels lists a level twice")
-    if not _is_int(c["sampler_seed"]):
-        raise NavTunerError(f"static.sampler_seed must be an integer, got {c['sampler_seed']!r}")
+    worlds = list(c["worlds"])
+    levels = list(c["levels"])
+    startup = c.get("startup")
     timeout = c["timeout"]
-    if timeout is not None and not (_finite(timeout) and timeout > 0):
-        raise NavTunerError(f"static.timeout must be > 0 s or null, got {timeout!r}")
     try:
         resolve_fn(str(c["episode_fn"]))
     except NavTunerError as exc:
