@@ -148,3 +148,8 @@ def _check_name(name: str) -> str:
     if name not in BINS:
         raise NavTunerError(f"unknown parameter {name!r}; known: {', '.join(NAMES)}")
     return name
+
+
+def planner_params(planner) -> Params:
+    """The 7 tunable parameters configured in a planner spec (`spec.PlannerSpec`)."""
+    return validate(Params(**{n: getattr(planner, n) for n in NAMES}))

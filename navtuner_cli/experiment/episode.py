@@ -23,10 +23,9 @@ import numpy as np
 from navtuner_cli.experiment.result import EpisodeResult
 from navtuner_cli.nav.navigator import Navigator
 from navtuner_cli.nav.reference import reference_path
-from navtuner_cli.params import Params
+from navtuner_cli.params import Params, planner_params
 from navtuner_cli.spec import EpisodeSpec
 from navtuner_cli.tuners.base import Observation, Tuner, TunerContext
-from navtuner_cli.tuners.fixed import planner_params
 from navtuner_cli.worlds.base import World
 from navtuner_cli.worlds.build import world_from_spec
 from navtuner_cli.worlds.difficulty import measure

@@ -30,8 +30,8 @@ from navtuner_cli import params as P
 from navtuner_cli.experiment.episode import EpisodeLoop, episode_world
 from navtuner_cli.learn.dqn import step_reward, terminal_reward
 from navtuner_cli.nav.reference import distance_to_path
+from navtuner_cli.params import planner_params
 from navtuner_cli.spec import EpisodeSpec
-from navtuner_cli.tuners.fixed import planner_params
 
 ENV_ID = "navtuner_cli:NavTuner-v0"
 

@@ -32,11 +32,10 @@ import numpy as np
 from navtuner_cli import params as P
 from navtuner_cli.learn.dqn import step_reward, terminal_reward
 from navtuner_cli.nav.reference import distance_to_path
-from navtuner_cli.params import Params
+from navtuner_cli.params import Params, planner_params
 from navtuner_cli.policy.networks import build_inputs, obs_vector, params_indices
 from navtuner_cli.spec import EpisodeSpec
 from navtuner_cli.tuners.base import Observation, TunerContext
-from navtuner_cli.tuners.fixed import planner_params
 
 
 class ExploringTuner:

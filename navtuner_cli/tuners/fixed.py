@@ -3,14 +3,9 @@
 from __future__ import annotations
 
 from navtuner_cli import params as P
-from navtuner_cli.params import Params
-from navtuner_cli.spec import PlannerSpec, TunerSpec
+from navtuner_cli.params import Params, planner_params
+from navtuner_cli.spec import TunerSpec
 from navtuner_cli.tuners.base import Observation, TunerContext
-
-
-def planner_params(planner: PlannerSpec) -> Params:
-    """The 7 tunable parameters configured in the planner group."""
-    return P.validate(Params(**{n: getattr(planner, n) for n in P.NAMES}))
 
 
 class FixedTuner:

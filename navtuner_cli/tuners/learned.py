@@ -19,7 +19,7 @@ import torch
 
 from navtuner_cli import params as P
 from navtuner_cli.errors import NavTunerError
-from navtuner_cli.params import Params
+from navtuner_cli.params import Params, planner_params
 from navtuner_cli.policy import checkpoint
 from navtuner_cli.policy.networks import (
     BranchingQNet,
@@ -32,7 +32,6 @@ from navtuner_cli.policy.networks import (
 )
 from navtuner_cli.spec import TunerSpec
 from navtuner_cli.tuners.base import Observation, TunerContext
-from navtuner_cli.tuners.fixed import planner_params
 from navtuner_cli.tuners.lookup import model_path
 
 

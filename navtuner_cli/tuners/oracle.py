@@ -19,10 +19,9 @@ import math
 import numpy as np
 
 from navtuner_cli import params as P
-from navtuner_cli.params import Params
+from navtuner_cli.params import Params, planner_params
 from navtuner_cli.spec import TunerSpec
 from navtuner_cli.tuners.base import Observation, TunerContext
-from navtuner_cli.tuners.fixed import planner_params
 from navtuner_cli.tuners.lookup import best_values_path
 
 # A rho this close to a table end still counts as inside the table [m].

@@ -10,11 +10,10 @@ values; the others keep the planner's configured values.
 from __future__ import annotations
 
 from navtuner_cli import params as P
-from navtuner_cli.params import Params
+from navtuner_cli.params import Params, planner_params
 from navtuner_cli.policy import static_best
 from navtuner_cli.spec import TunerSpec
 from navtuner_cli.tuners.base import Observation, TunerContext
-from navtuner_cli.tuners.fixed import planner_params
 from navtuner_cli.tuners.lookup import static_best_path
 
 
