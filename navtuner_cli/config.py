@@ -397,8 +397,8 @@ def _tunable_rules() -> dict[str, Rule]:
     }
 
 
-def _rules() -> dict[str, Rule]:
-    from navtuner_cli.vocab import ARCHS, INITS, OBSERVATIONS
+def _world_rules() -> dict[str, Rule]:
+    """Rules of the world, its obstacles and the episode seed."""
     from navtuner_cli.worlds.base import OBSTACLE_TYPES, RHO_VALUES
 
     rho = OneOf(*RHO_VALUES, kind="float")
@@ -422,6 +422,12 @@ def _rules() -> dict[str, Rule]:
         "obstacles.strict": FLAG,
         "obstacles.max_tries": COUNT,
         "obstacles.clearance": NONNEG,
+    }
+
+
+def _robot_rules() -> dict[str, Rule]:
+    """Rules of the robot and its depth sensor."""
+    return {
         "robot.mode": OneOf("kinematic", "dynamic"),
         "robot.radius": POS,
         "robot.height": POS,
@@ -441,6 +447,12 @@ def _rules() -> dict[str, Rule]:
         "sensor.range_max": POS,
         "sensor.clip": POS,
         "sensor.raycast": OneOf("compiled", "pybullet"),
+    }
+
+
+def _planner_rules() -> dict[str, Rule]:
+    """Rules of the navigation stack."""
+    return {
         **_tunable_rules(),
         "planner.min_obstacle_dist": NONNEG,
         "planner.local_rate": POS,
@@ -471,10 +483,19 @@ def _rules() -> dict[str, Rule]:
         "planner.recovery_after": NONNEG,
         "planner.recovery_turn_rate": NONNEG,
         "planner.recovery_speed": NONNEG,
+    }
+
+
+def _tuner_rules() -> dict[str, Rule]:
+    """Rules of the tuner, its supervised fitting and its DQN training."""
+    from navtuner_cli import params as P
+    from navtuner_cli.vocab import ARCHS, INITS, OBSERVATIONS, TUNER_KINDS
+
+    return {
         "tuner.name": NAME,
-        "tuner.kind": OneOf("fixed", "oracle", "classifier", "regressor", "dqn", "static"),
+        "tuner.kind": OneOf(*TUNER_KINDS),
         "tuner.arch": OneOf(*ARCHS),
-        "tuner.space": OneOf("2d", "7d"),
+        "tuner.space": OneOf(*P.SPACES),
         "tuner.init": OneOf(*INITS),
         "tuner.model": TEXT,
         "tuner.best_values": TEXT,
@@ -512,6 +533,16 @@ def _rules() -> dict[str, Rule]:
         "tuner.dqn.eval_every": Int(0),
         "tuner.dqn.eval_episodes": COUNT,
         "tuner.dqn.eval_seed_start": Int(0, 2**30 - 1),
+    }
+
+
+def _orchestration_rules() -> dict[str, Rule]:
+    """Rules of the episode limits and the jobs around episodes: executor, sweep,
+    paths, collection, static search."""
+    from navtuner_cli.worlds.base import RHO_VALUES
+
+    rho = OneOf(*RHO_VALUES, kind="float")
+    return {
         "episode.timeout": POS,
         "episode.tuner_period": POS,
         "episode.no_progress_timeout": NONNEG,
@@ -550,6 +581,11 @@ def _rules() -> dict[str, Rule]:
         "static.timeout": Real(gt=0.0, null=True),
         "static.episode_fn": Rule("str", nonempty=True),
     }
+
+
+def _rules() -> dict[str, Rule]:
+    sections = (_world_rules, _robot_rules, _planner_rules, _tuner_rules, _orchestration_rules)
+    return {key: rule for section in sections for key, rule in section().items()}
 
 
 # Values that must agree with each other: (smaller key, "<" or "<=", larger key).

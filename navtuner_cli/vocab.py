@@ -9,8 +9,9 @@ from __future__ import annotations
 
 from itertools import product
 
-# Tuner kinds (tuner.kind) that load a trained model, and those whose inputs the study
+# Every tuner kind (tuner.kind); the kinds that load a trained model, and those whose inputs the study
 # makes whatever the preset (best values for the oracle; nothing for fixed).
+TUNER_KINDS = ("fixed", "oracle", "classifier", "regressor", "dqn", "static")
 LEARNED_KINDS = ("classifier", "regressor", "dqn")
 SUPERVISED_KINDS = ("classifier", "regressor")
 MADE_BY_STUDY_KINDS = ("fixed", "oracle")
