@@ -10,7 +10,6 @@ data is listed as a note in the index, never an exception.
 from __future__ import annotations
 
 import datetime as _dt
-import html
 import json
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -24,6 +23,7 @@ from analysis import (
     headline,
     loading,
     metrics,
+    page,
     paired,
     style,
     tables,
@@ -594,108 +594,61 @@ def _figure_file(stem: str, formats) -> str:
 
 def _write_index(rep: Report, formats, meta, counts, errs) -> None:
     now = _dt.datetime.now().isoformat(timespec="seconds")
-    md = [
-        "# NavTuner report",
-        "",
-        f"Generated {now} from {len(meta)} ledger(s): {rep.episodes} episodes, "
-        f"{rep.errors} error episodes.",
-        "",
-    ]
-    body = [
-        "<h1>NavTuner report</h1>",
-        f"<p>Generated {html.escape(now)} from {len(meta)} ledger(s): {rep.episodes} episodes, "
-        f"{rep.errors} error episodes.</p>",
-    ]
+    blocks = _index_blocks(rep, formats, meta, counts, errs, now)
+    (rep.out / "index.md").write_text(page.to_markdown(blocks))
+    (rep.out / "index.html").write_text(page.to_html(blocks, "NavTuner report", _CSS))
+    rep.files += [rep.out / "index.md", rep.out / "index.html"]
+
+
+def _index_blocks(rep: Report, formats, meta, counts, errs, now: str) -> list:
+    """The index page as blocks: header, notes, every item, the runs, counts, errors."""
+    P = page
+    blocks = [
+        P.Heading(1, "NavTuner report"),
+        P.Paragraph(P.text(f"Generated {now} from {len(meta)} ledger(s): {rep.episodes} "
+                           f"episodes, {rep.errors} error episodes.")),
+    ]  # fmt: skip
     if rep.notes:
-        md += ["## Not drawn / notes", ""] + [f"- {n}" for n in rep.notes] + [""]
-        body += ["<h2>Not drawn / notes</h2><ul>"]
-        body += [f"<li>{html.escape(n)}</li>" for n in rep.notes] + ["</ul>"]
+        blocks += [P.Heading(2, "Not drawn / notes"), P.Bullets(list(rep.notes))]
     for item in rep.items:
-        md += [f"## {item.title}", ""]
-        body += [f'<h2 id="{item.id}">{html.escape(item.title)}</h2>']
+        blocks.append(P.Heading(2, item.title, id=item.id))
         if item.figure:
             f = _figure_file(item.figure, formats)
             others = [f"{item.figure}.{x}" for x in formats if f"{item.figure}.{x}" != f]
-            if f.endswith(".pdf"):
-                md += [f"[{item.title}]({f})", ""]
-                body += [f'<p><a href="{f}">{html.escape(f)}</a></p>']
-            else:
-                md += [f"![{item.title}]({f})", ""]
-                body += [f'<figure><img src="{f}" alt="{html.escape(item.title)}"></figure>']
+            blocks.append((P.FileLink if f.endswith(".pdf") else P.Figure)(f, item.title))
             if others:
-                md += ["Also: " + ", ".join(f"[{o}]({o})" for o in others), ""]
-                body += ["<p>Also: " + ", ".join(f'<a href="{o}">{o}</a>' for o in others) + "</p>"]
+                links = [p for o in others for p in (", ", ("link", o, o))][1:]
+                blocks.append(P.Paragraph(P.text("Also: ", *links)))
         if item.caption:
-            md += [item.caption, ""]
-            body += [f'<p class="caption">{html.escape(item.caption)}</p>']
-        for t in item.tables:
-            md += [
-                f"**{t.title}** ([csv]({t.name}.csv))",
-                "",
-                tables.to_markdown(t.frame, t.digits),
-            ]
-            body += [
-                f"<details open><summary>{html.escape(t.title)} "
-                f'(<a href="{t.name}.csv">csv</a>)</summary>',
-                tables.to_html(t.frame, t.digits),
-                "</details>",
-            ]
-    md += ["## Runs", ""]
-    body += ["<h2>Runs</h2>"]
+            blocks.append(P.Paragraph(P.text(item.caption), css="caption"))
+        blocks += [P.TableBlock(t.title, f"{t.name}.csv", t.frame, t.digits) for t in item.tables]
+    blocks.append(P.Heading(2, "Runs"))
     for m in meta:
         info = m.get("meta") or {}
-        line = (
-            f"- **{m['run']}** ({m['path']}): code {info.get('code_version', 'unknown')}, "
-            f"created {info.get('created', 'unknown')}"
-        )
-        if info.get("command"):
-            line += f", command `{info['command']}`"
-        md.append(line)
-        body.append(
-            f"<h3>{html.escape(m['run'])}</h3><p>{html.escape(m['path'])}: code "
-            f"{html.escape(str(info.get('code_version', 'unknown')))}, created "
-            f"{html.escape(str(info.get('created', 'unknown')))}"
-            + (
-                f", command <code>{html.escape(str(info['command']))}</code>"
-                if info.get("command")
-                else ""
-            )
-            + "</p>"
-        )
         extra = {k: v for k, v in info.items() if k not in {"code_version", "created", "command"}}
-        if extra:
-            md.append(f"  - meta: `{json.dumps(extra, default=str)}`")
-            body.append(f"<pre>{html.escape(json.dumps(extra, indent=1, default=str))}</pre>")
-        if m["config"]:
-            md += ["", "  <details><summary>config.yaml</summary>", "", "```yaml",
-                   m["config"].rstrip(), "```", "", "  </details>", ""]  # fmt: skip
-            body.append(
-                "<details><summary>config.yaml</summary><pre>"
-                + html.escape(m["config"])
-                + "</pre></details>"
+        blocks.append(
+            P.RunLine(
+                run=m["run"],
+                path=m["path"],
+                code_version=str(info.get("code_version", "unknown")),
+                created=str(info.get("created", "unknown")),
+                command=str(info["command"]) if info.get("command") else "",
+                extra=json.dumps(extra, default=str) if extra else "",
+                extra_pretty=json.dumps(extra, indent=1, default=str) if extra else "",
+                config=m["config"] or "",
             )
-    md += ["", "## Episodes per cell ([csv](episode_counts.csv))", "",
-           tables.to_markdown(counts, 3)]  # fmt: skip
-    body += [
-        '<h2>Episodes per cell (<a href="episode_counts.csv">csv</a>)</h2>',
-        tables.to_html(counts, 3),
+        )
+    blocks += [
+        P.Heading(2, P.text("Episodes per cell (", ("link", "csv", "episode_counts.csv"), ")")),
+        P.Frame(counts, 3),
+        P.Heading(2, P.text(f"Error episodes: {len(errs)} (", ("link", "csv", "errors.csv"), ")")),
     ]
     shown = errs.head(100)
-    md += [f"## Error episodes: {len(errs)} ([csv](errors.csv))", ""]
-    body += [f'<h2>Error episodes: {len(errs)} (<a href="errors.csv">csv</a>)</h2>']
     if len(errs):
-        md.append(tables.to_markdown(shown, 3))
-        body.append(tables.to_html(shown, 3))
+        blocks.append(P.Frame(shown, 3))
         if len(errs) > len(shown):
-            md.append(f"(first {len(shown)} shown)")
-            body.append(f"<p>(first {len(shown)} shown)</p>")
-    (rep.out / "index.md").write_text("\n".join(md) + "\n")
-    page = (
-        "<!DOCTYPE html>\n<html><head><meta charset='utf-8'><title>NavTuner report</title>"
-        f"<style>{_CSS}</style></head><body>\n" + "\n".join(body) + "\n</body></html>\n"
-    )
-    (rep.out / "index.html").write_text(page)
-    rep.files += [rep.out / "index.md", rep.out / "index.html"]
+            blocks.append(P.Paragraph(P.text(f"(first {len(shown)} shown)")))
+    return blocks
 
 
 _CSS = (
