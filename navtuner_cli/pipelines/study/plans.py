@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import os
 from collections.abc import Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from navtuner_cli.errors import NavTunerError
@@ -40,6 +41,24 @@ def _int(value, where: str, lo: int = 0) -> int:
     return value
 
 
+@dataclass
+class _Planning:
+    """What the stage planners share: the user's overrides, their composed config, the
+    scale file's name for messages, the presets checked so far and the files to copy in."""
+
+    overrides: list[str]
+    base: object  # the composed config of the user's overrides alone
+    where: str
+    checked: set[str] = field(default_factory=set)
+    inputs: dict[str, str] = field(default_factory=dict)  # path in the study -> source
+
+    def tuner(self, ovs: list[str]):
+        from navtuner_cli.config import compose, to_object
+        from navtuner_cli.tuners.registry import check_spec
+
+        return check_spec(to_object(compose([*self.overrides, *ovs])).tuner)
+
+
 def plan(
     scale: str,
     out: Path | str | None = None,
@@ -47,13 +66,10 @@ def plan(
     extra_tuners: Sequence[str] = (),
 ) -> Study:
     """Read the scale, compose and check every stage's config; writes nothing."""
-    from navtuner_cli.config import compose, owned_override, runs_dir, to_object
-    from navtuner_cli.pipelines.collection import collect_settings
-    from navtuner_cli.tuners.registry import check_spec
+    from navtuner_cli.config import compose, owned_override, runs_dir
 
     path = scale_path(scale)
     data = load_yaml(path)
-    where = f"{path.name}:"
     overrides = list(overrides)
     key = owned_override(overrides, OWNED_PREFIXES, OWNED_KEYS)
     if key is not None:
@@ -66,42 +82,63 @@ def plan(
         out = runs_dir(base) / f"reproduce_{scale}"
     out = Path(os.path.abspath(os.path.expanduser(str(out))))
     check_folder(out, scale, overrides)  # before the slower composing below
-    units: list[Unit] = []
+    ctx = _Planning(overrides, base, f"{path.name}:")
+    collect, settings, collect_sel = _collect_unit(ctx, data)
+    units = [collect]
+    units += _supervised_units(ctx, data, collect_sel, settings, collect.episodes)
+    units += _dqn_units(ctx, data)
+    evaluation, ev_units = _evaluation_units(ctx, data, extra_tuners)
+    units += ev_units
+    _check_seed_ranges(evaluation["seed_start"], max(evaluation["seeds"].values()), settings,
+                       units, base)  # fmt: skip
+    units.append(Unit("report", "report", [], costs=[Cost("report", 1, False)]))
+    description = str(data.get("description", ""))
+    return Study(scale, out, overrides, units, evaluation, description, ctx.inputs)
 
-    # 1. collect
-    col = _strs(data.get("collect"), f"{where} collect")
-    cfg = compose([*overrides, *col])
+
+def _collect_unit(ctx: _Planning, data: dict) -> tuple[Unit, dict, list[str]]:
+    """Stage 1: the collection; with its settings and the overrides that select it."""
+    from navtuner_cli.config import compose
+    from navtuner_cli.pipelines.collection import collect_settings
+
+    col = _strs(data.get("collect"), f"{ctx.where} collect")
+    cfg = compose([*ctx.overrides, *col])
     s = collect_settings(cfg)
     n_col = len(s["rhos"]) * int(s["runs"]) * sum(len(s["bins"][p]) for p in s["parameters"])
     col_timeout = s["timeout"] if s["timeout"] is not None else float(cfg.episode.timeout)
     collect_sel = [o for o in col if o.split("=", 1)[0].lstrip("+~").split(".")[0] == "collect"]
-    units.append(Unit("collect", "collect", col, episodes=n_col,
-                      costs=[Cost(f"collect@{col_timeout:g}", n_col, True)],
-                      info={"name": s["name"], "runs": int(s["runs"])}))  # fmt: skip
+    unit = Unit("collect", "collect", col, episodes=n_col,
+                costs=[Cost(f"collect@{col_timeout:g}", n_col, True)],
+                info={"name": s["name"], "runs": int(s["runs"])})  # fmt: skip
+    return unit, s, collect_sel
 
-    # 2. supervised: the six presets on the collection's samples
-    sup = _strs(data.get("supervised"), f"{where} supervised")
-    checked: set[str] = set()  # tuner presets composed and checked already
-    inputs: dict[str, str] = {}  # files the study copies in: path in the study -> source
+
+def _supervised_units(ctx: _Planning, data: dict, collect_sel, s: dict, n_col: int) -> list[Unit]:
+    """Stage 2: the six supervised presets on the collection's samples."""
+    sup = _strs(data.get("supervised"), f"{ctx.where} supervised")
+    units = []
     for preset in SUPERVISED_PRESETS:
         ovs = [*collect_sel, *sup, f"tuner={preset}"]
-        t = to_object(compose([*overrides, *ovs])).tuner
-        check_spec(t)
-        checked.add(preset)
+        t = ctx.tuner(ovs)
+        ctx.checked.add(preset)
         units.append(Unit("supervised", f"supervised/{preset}", ovs,
                           costs=[Cost(f"supervised:{t.arch}", t.supervised.epochs * n_col, False)],
                           info={"preset": preset, "collect": s["name"]}))  # fmt: skip
+    return units
 
-    # 3. DQN presets
+
+def _dqn_units(ctx: _Planning, data: dict) -> list[Unit]:
+    """Stage 3: the DQN presets, each with its greedy curve and reference levels."""
+    where = ctx.where
     dqn = data.get("dqn") or {}
     if not isinstance(dqn, dict) or not dqn:
         raise NavTunerError(f"{where} dqn must map DQN presets to their overrides")
     refs: set = set()
+    units = []
     for preset, ovs in dqn.items():
         ovs = [*_strs(ovs, f"{where} dqn.{preset}"), f"tuner={preset}"]
-        t = to_object(compose([*overrides, *ovs])).tuner
-        check_spec(t)
-        checked.add(preset)
+        t = ctx.tuner(ovs)
+        ctx.checked.add(preset)
         if t.kind != "dqn":
             raise NavTunerError(f"{where} dqn.{preset} is of kind {t.kind!r}, not dqn")
         d = t.dqn
@@ -115,8 +152,16 @@ def plan(
                           costs=[Cost(f"dqn:{t.space}@{d.episode_timeout:g}", d.rollouts, False),
                                  Cost(f"greedy@{d.episode_timeout:g}", greedy, True)],
                           info={"preset": preset, "greedy_seeds": (d.eval_seed_start, d.eval_episodes)}))  # fmt: skip
+    return units
 
-    # 4. evaluation: one sweep per scene, every tuner on the same seeds
+
+def _evaluation_units(ctx: _Planning, data: dict, extra_tuners) -> tuple[dict, list[Unit]]:
+    """Stage 4: one sweep per scene, every tuner on the same seeds; with the evaluation's
+    summary (scenes, levels, tuners, seeds per scene, first seed)."""
+    from navtuner_cli.config import compose, runs_dir
+    from navtuner_cli.experiment.cells import format_value
+
+    where = ctx.where
     ev = data.get("evaluation") or {}
     ev_ovs = _strs(ev.get("overrides"), f"{where} evaluation.overrides")
     levels = ev.get("levels")
@@ -130,11 +175,10 @@ def plan(
     scenes = ev.get("scenes")
     if not isinstance(scenes, dict) or not scenes:
         raise NavTunerError(f"{where} evaluation.scenes must map scene names to their worlds")
-    from navtuner_cli.experiment.cells import format_value
-
     axes = format_value({"obstacles.fraction": [float(x) for x in levels], "tuner": tuners})
-    trained = set(checked)  # the supervised and DQN presets of stages 2 and 3
+    trained = set(ctx.checked)  # the supervised and DQN presets of stages 2 and 3
     seeds_of: dict[str, int] = {}
+    units = []
     for scene, sc in scenes.items():
         if not isinstance(sc, dict):
             raise NavTunerError(f"{where} evaluation.scenes.{scene} must hold overrides and seeds")
@@ -143,10 +187,10 @@ def plan(
         ovs = [*ev_ovs, *_strs(sc.get("overrides"), f"{where} evaluation.scenes.{scene}.overrides"),
                f"sweep.name=eval_{scene}", f"sweep.axes={axes}", f"sweep.seeds={n}",
                f"sweep.seed_start={seed_start}"]  # fmt: skip
-        c = compose([*overrides, *ovs])
+        c = compose([*ctx.overrides, *ovs])
         for tname in tuners:  # every other tuner preset exists and is well formed (once)
-            if tname not in checked:
-                t = check_spec(to_object(compose([*overrides, *ovs, f"tuner={tname}"])).tuner)
+            if tname not in ctx.checked:
+                t = ctx.tuner([*ovs, f"tuner={tname}"])
                 if t.kind in LEARNED:
                     raise NavTunerError(
                         f"tuner {tname} ({t.kind}) is not one the study trains: reproduce "
@@ -154,16 +198,12 @@ def plan(
                         "--tuner adds presets of other kinds, such as static"
                     )
                 if t.kind not in MADE_HERE:  # the study copies in the file it reads
-                    inputs.update(_tuner_inputs(t, tname, runs_dir(base)))
-                checked.add(tname)
+                    ctx.inputs.update(_tuner_inputs(t, tname, runs_dir(ctx.base)))
+                ctx.checked.add(tname)
         n_ep = n * len(levels) * len(tuners)
         units.append(Unit("evaluate", f"evaluate/{scene}", ovs, episodes=n_ep,
                           costs=[Cost(f"evaluate:{c.world.name}@{c.episode.timeout:g}", n_ep, True)],
                           info={"scene": scene, "world": str(c.world.name)}))  # fmt: skip
-    _check_seed_ranges(seed_start, max(seeds_of.values()), s, units, base)
-
-    # 5. report
-    units.append(Unit("report", "report", [], costs=[Cost("report", 1, False)]))
     evaluation = {
         "scenes": list(scenes),
         "levels": [float(x) for x in levels],
@@ -171,7 +211,7 @@ def plan(
         "seeds": seeds_of,
         "seed_start": seed_start,
     }
-    return Study(scale, out, overrides, units, evaluation, str(data.get("description", "")), inputs)
+    return evaluation, units
 
 
 def _tuner_inputs(spec, name: str, runs: Path) -> dict[str, str]:
