@@ -150,6 +150,64 @@ def test_values_at_the_edges_of_their_rules_pass(override):
     episode_spec(compose([override]))
 
 
+def _typed(cfg, key: str):
+    node = to_object(cfg)
+    for part in key.split("."):
+        node = node[part] if isinstance(node, dict) else getattr(node, part)
+    return node
+
+
+# (key, value at the edge of its rule, that value as the typed config holds it,
+# one step past the edge, the error for that step up to the value it names).
+EDGES = [
+    ("obstacles.fraction", "1", 1.0, "1.000001", "obstacles.fraction must be in [0, 1]"),
+    ("obstacles.fraction", "0", 0.0, "-0.000001", "obstacles.fraction must be in [0, 1]"),
+    ("planner.max_depth", "5.5", 5.5, "5.500001", "planner.max_depth must be in [1, 5.5]"),
+    ("planner.max_depth", "1", 1.0, "0.999999", "planner.max_depth must be in [1, 5.5]"),
+    ("planner.feasibility_check_no_poses", "20", 20, "21",
+     "planner.feasibility_check_no_poses must be an integer in [1, 20]"),
+    ("planner.feasibility_check_no_poses", "1", 1, "0",
+     "planner.feasibility_check_no_poses must be an integer in [1, 20]"),
+    ("planner.blocked_replan_range", "0", 0.0, "-0.000001",
+     "planner.blocked_replan_range must be -1 or >= 0"),
+    ("robot.dt", "0.2", 0.2, "0.200001", "robot.dt must be in (0, 0.2]"),
+    ("robot.min_v", "0", 0.0, "0.000001", "robot.min_v must be <= 0"),
+    ("sensor.rays", "1", 1, "0", "sensor.rays must be an integer >= 1"),
+    ("obstacles.count", "0", 0, "-1", "obstacles.count must be an integer >= 0 or null"),
+    ("world.holes", "1", 1.0, "1.000001", "world.holes must be in [0, 1] or null"),
+    ("tuner.dqn.gamma", "1", 1.0, "1.000001", "tuner.dqn.gamma must be in [0, 1]"),
+    ("tuner.supervised.val_fraction", "0.999999", 0.999999, "1",
+     "tuner.supervised.val_fraction must be in [0, 1)"),
+    ("episode.timeout", "1e-06", 1e-6, "0", "episode.timeout must be > 0"),
+    ("seed", "0", 0, "-1", "seed must be an integer >= 0"),
+    ("executor.n_jobs", "0", 0, "-1", "executor.n_jobs must be an integer >= 0"),
+    ("sweep.seed_start", "0", 0, "-1", "sweep.seed_start must be an integer >= 0"),
+]  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    ("key", "edge", "typed", "past", "message"), EDGES, ids=[f"{e[0]}={e[1]}" for e in EDGES]
+)
+def test_an_edge_value_keeps_its_value_and_type_and_one_step_past_is_refused(
+    key, edge, typed, past, message
+):
+    cfg = compose([f"{key}={edge}"])
+    episode_spec(cfg)
+    value = _typed(cfg, key)
+    assert value == typed and type(value) is type(typed), (value, type(value))
+    head = key.split(".", 1)[0]
+    if head in EpisodeSpec.__dataclass_fields__:  # the spec a worker runs holds it too
+        spec = episode_spec(cfg)
+        value = spec.to_dict()
+        for part in key.split("."):
+            value = value[part]
+        assert value == typed and type(value) is type(typed), (value, type(value))
+    with pytest.raises(NavTunerError) as err:
+        episode_spec(compose([f"{key}={past}"]))
+    refused = type(typed)(float(past))  # as the typed config holds the refused value
+    assert str(err.value) == f"{message}, got {refused!r}"  # one line, naming rule and value
+
+
 def test_episode_specs_are_checked_as_they_are_made():
     """A spec made from a config changed after composing (as a sweep cell is) is checked
     too: the rules do not depend on having gone through `compose`."""
