@@ -122,3 +122,20 @@ def test_default_dqn_solves_the_delayed_reward_problem():
     agent = K.make_agent(p, tuner.dqn, hidden=tuner.hidden, seed=0)
     c = K.run(p, agent, 30000, eval_every=3000, seed=0)
     assert c.first_reaching(0.90) is not None, c.rate
+
+
+def test_default_dqn_solves_a_short_delayed_reward_problem():
+    """The slow test above in small: 3 decisions per episode, the reward only at the
+    end of each; 10000 decisions (about 25 s). The same run with learning switched
+    off stays far from the level, so reaching it is the learner's doing."""
+    torch.set_num_threads(1)
+    tuner = default_tuner()
+    p = K.DelayedReward("2d", seed=0, horizon=3)
+    agent = K.make_agent(p, tuner.dqn, hidden=tuner.hidden, seed=0)
+    c = K.run(p, agent, 10000, eval_every=1000, seed=0)
+    assert c.first_reaching(0.85) is not None and c.rate[-1] >= 0.85, c.rate
+
+    frozen = K.make_agent(p, tuner.dqn, hidden=tuner.hidden, seed=0)
+    frozen.observe = lambda *a, **k: None  # acts, never learns
+    c = K.run(p, frozen, 2000, eval_every=1000, seed=0)
+    assert max(c.rate) < 0.6, c.rate
