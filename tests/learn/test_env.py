@@ -11,10 +11,38 @@ from navtuner_cli.learn.env import NavTunerEnv
 SHORT = ["tuner.dqn.episode_timeout=5"]  # decisions at 2 s and 4 s, timeout at 5 s
 
 
-def test_check_env_passes():
+@pytest.mark.filterwarnings("error")  # every complaint of the checker fails the test
+def test_check_env_passes_with_its_warnings_as_errors():
     env = NavTunerEnv(SHORT)
     try:
         check_env(env, skip_render_check=True)
+    finally:
+        env.close()
+
+
+@pytest.mark.filterwarnings("error")
+def test_observations_are_in_the_space_and_reset_follows_the_seed():
+    env = NavTunerEnv(SHORT)
+    try:
+        space = env.observation_space
+        assert space.shape == (512,) and space.dtype == np.float32
+        a, info = env.reset(seed=7)
+        assert a.shape == (512,) and a.dtype == np.float32 and space.contains(a)
+        assert info["seed"] == 7 and info["outcome"] is None
+        assert env.action_space.contains(env.action_space.sample())
+        obs, reward, term, trunc, info = env.step(np.array([2, 4]))
+        assert obs.shape == (512,) and obs.dtype == np.float32 and space.contains(obs)
+        assert isinstance(reward, float) and isinstance(term, bool) and isinstance(trunc, bool)
+        assert info["t"] == pytest.approx(4.0, abs=1e-6)  # the next decision, one period on
+        # The egocircle saw something: not all free space, not all blocked.
+        assert 0.0 < float(a.min()) < 1.0 and a.max() == 1.0
+
+        b, info_b = env.reset(seed=7)
+        np.testing.assert_array_equal(a, b)
+        np.testing.assert_array_equal(info["pose"], env.step(np.array([2, 4]))[4]["pose"])
+        c, info_c = env.reset(seed=8)
+        assert space.contains(c) and info_c["seed"] == 8
+        assert not np.array_equal(a, c)  # another seed, another world
     finally:
         env.close()
 
