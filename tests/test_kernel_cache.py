@@ -2,8 +2,6 @@
 
 import os
 
-import pytest
-
 from navtuner_cli import _kernel_cache
 
 
@@ -46,15 +44,50 @@ def test_cached_kernels_are_removed_when_a_source_changes(tmp_path):
     assert _kernel_cache.check(root) and other.exists()  # only numba's files are removed
 
 
-def test_a_read_only_tree_is_left_alone(tmp_path):
+def _refuse_writes_under(root, monkeypatch):
+    """Make every write under `root` fail as a read-only install refuses it, for any
+    user: root ignores permission bits, so chmod alone would not refuse it there."""
+    import errno
+    import pathlib
+
+    def refused(path):
+        raise PermissionError(errno.EACCES, os.strerror(errno.EACCES), str(path))
+
+    def guard(orig):
+        def call(self, *args, **kwargs):
+            if pathlib.Path(self).is_relative_to(root):
+                refused(self)
+            return orig(self, *args, **kwargs)
+
+        return call
+
+    for name in ("unlink", "mkdir", "write_text", "write_bytes", "touch", "rename", "replace"):
+        monkeypatch.setattr(pathlib.Path, name, guard(getattr(pathlib.Path, name)))
+    real_replace = os.replace
+
+    def replace(src, dst, *args, **kwargs):
+        if pathlib.Path(dst).is_relative_to(root):
+            refused(dst)
+        return real_replace(src, dst, *args, **kwargs)
+
+    monkeypatch.setattr(os, "replace", replace)
+
+
+def test_a_read_only_tree_is_left_alone(tmp_path, monkeypatch):
     root = _tree(tmp_path)
+    files = _cache_files(root)
+    (root / "a.py").write_text("from numba import njit  # changed\n")  # stale kernels
     for d in (root / "__pycache__", root / "sub" / "__pycache__", root / "sub", root):
         d.chmod(0o555)
+    _refuse_writes_under(root, monkeypatch)
     try:
-        if os.access(root / "__pycache__", os.W_OK):
-            pytest.skip("permissions do not bind this user (root)")
-        assert not _kernel_cache.check(root)
+        assert not _kernel_cache.check(root)  # nothing removed: it says so, and does not raise
+        assert all(f.exists() for f in files)
+        assert sorted(p.name for p in (root / "__pycache__").iterdir()) == [files[0].name]
+        _kernel_cache.mark_warm(root)  # does not raise either, and marks nothing
+        assert not _kernel_cache.is_warm(root)
     finally:
+        monkeypatch.undo()
         for d in (root, root / "sub", root / "__pycache__", root / "sub" / "__pycache__"):
             d.chmod(0o755)
 
