@@ -3,6 +3,7 @@
 import json
 import os
 
+import numpy as np
 import pytest
 from typer.testing import CliRunner
 
@@ -47,14 +48,107 @@ def test_info_text_reports_requested_and_placed():
     assert placed < 200 and f"{placed} placed of 200 requested" in r.stdout
 
 
-@pytest.mark.parametrize("world", ["maze", "campus", "sector", "office"])
-def test_render_every_world_writes_a_png(tmp_path, world):
-    out = tmp_path / f"{world}.png"
-    r = _run("render", f"world={world}", "obstacles.fraction=0.25",
-             "obstacles.types=[box_030,cylinder_d010]", "--out", str(out), "--dpi", "40")  # fmt: skip
+WALL = (0.25, 0.25, 0.25)  # draw_world's wall grey
+START = (0x2C / 255, 0xA0 / 255, 0x2C / 255)  # start marker green
+GOAL = (0xD6 / 255, 0x27 / 255, 0x28 / 255)  # goal marker red
+FREE = ((1.0, 1.0, 1.0), (1.0, 0xF4 / 255, 0xD6 / 255))  # background, obstacle zone
+
+
+def _near(rgb, colour, tol=0.06) -> bool:
+    return bool(np.all(np.abs(np.asarray(rgb)[:3] - np.asarray(colour)) < tol))
+
+
+def _render_and_keep_the_figure(monkeypatch, tmp_path, overrides, dpi):
+    """Render through the CLI; the PNG as an RGBA array, and the figure drawn (where
+    its axes lie)."""
+    import matplotlib.image as mpimg
+    import matplotlib.pyplot as plt
+
+    figs = []
+    close = plt.close
+    monkeypatch.setattr(plt, "close", lambda fig=None: (figs.append(fig), close(fig))[1])
+    out = tmp_path / "w.png"
+    r = _run("render", *overrides, "--out", str(out), "--dpi", str(dpi))
     assert r.exit_code == 0, r.output
     data = out.read_bytes()
-    assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 5000
+    assert data[:8] == b"\x89PNG\r\n\x1a\n"
+    assert len(figs) == 1
+    return mpimg.imread(out), figs[0]
+
+
+@pytest.mark.parametrize("world", ["maze", "campus", "sector", "office"])
+def test_render_every_world_writes_a_png(tmp_path, monkeypatch, world):
+    overrides = [f"world={world}", "obstacles.fraction=0.25",
+                 "obstacles.types=[box_030,cylinder_d010]"]  # fmt: skip
+    img, fig = _render_and_keep_the_figure(monkeypatch, tmp_path, overrides, dpi=40)
+    # 7 inches high at the requested dpi, as wide as the world's aspect and a legend need.
+    xmin, ymin, xmax, ymax = _build_world(overrides).bounds
+    width = 7.0 * (xmax - xmin) / (ymax - ymin) + 3.0
+    assert img.shape == (7 * 40, round(width * 40), 4)
+    rgb = img[..., :3].reshape(-1, 3)
+    share = {name: np.mean(np.all(np.abs(rgb - c) < 0.06, axis=1))
+             for name, c in (("wall", WALL), ("free", FREE[0]), ("start", START), ("goal", GOAL))}  # fmt: skip
+    assert share["wall"] > 0.005 and share["free"] > 0.2, share  # not blank, not all walls
+    assert share["start"] > 0 and share["goal"] > 0, share
+
+
+def _build_world(overrides):
+    from navtuner_cli.commands import world as world_cmd
+
+    return world_cmd._build(overrides)
+
+
+def _rect_distance(p, rects):
+    r = np.asarray(rects, dtype=float).reshape(-1, 4)
+    dx = np.maximum.reduce([r[:, 0] - p[0], np.zeros(len(r)), p[0] - r[:, 2]])
+    dy = np.maximum.reduce([r[:, 1] - p[1], np.zeros(len(r)), p[1] - r[:, 3]])
+    return np.hypot(dx, dy)
+
+
+@pytest.mark.parametrize("world", ["maze", "office"])
+def test_render_draws_walls_free_space_start_and_goal_where_they_are(tmp_path, monkeypatch, world):
+    overrides = [f"world={world}", "obstacles.fraction=0.25", "seed=3"]
+    dpi = 100
+    img, fig = _render_and_keep_the_figure(monkeypatch, tmp_path, overrides, dpi)
+    w = _build_world(overrides)
+    # Metres to pixels from the world's bounds and the axes' box alone (x to the right,
+    # y up, north at the top), not from the figure's own transform.
+    xmin, ymin, xmax, ymax = w.bounds
+    box = fig.axes[0].get_position()
+    height, width = img.shape[:2]
+    px_per_m = box.width * width / (xmax - xmin)
+    assert box.height * height / (ymax - ymin) == pytest.approx(px_per_m, rel=0.02)  # equal axes
+
+    def pixel(x, y):
+        col = (box.x0 + box.width * (x - xmin) / (xmax - xmin)) * width
+        row = height - (box.y0 + box.height * (y - ymin) / (ymax - ymin)) * height
+        return img[int(row), int(col)]
+
+    walls = [r for r in w.true_walls if min(r[2] - r[0], r[3] - r[1]) * px_per_m >= 3]
+    assert len(walls) >= 4
+    grey = [_near(pixel((r[0] + r[2]) / 2, (r[1] + r[3]) / 2), WALL) for r in walls]
+    assert np.mean(grey) > 0.9, np.mean(grey)
+
+    # Free space: points far from walls, holes, obstacles, the markers and the scale bar.
+    rng = np.random.default_rng(0)
+    margin = 6 / px_per_m  # six pixels clear of anything drawn
+    solid = [[o.x - o.size / 2, o.y - o.size / 2, o.x + o.size / 2, o.y + o.size / 2]
+             for o in w.obstacles]  # fmt: skip
+    free = []
+    for x, y in rng.uniform((xmin, ymin), (xmax, ymax), size=(4000, 2)):
+        if x < xmin + 0.3 * (xmax - xmin) and y < ymin + 0.2 * (ymax - ymin):
+            continue  # the scale bar's box
+        if min(np.hypot(x - m[0], y - m[1]) for m in (w.start, w.goal)) < 1.5:
+            continue  # the start, its heading arrow, the goal
+        rects = [r for r in (w.true_walls, w.holes, solid) if len(r)]
+        if min(_rect_distance((x, y), r).min() for r in rects) > margin:
+            free.append((x, y))
+    assert len(free) >= 50
+    background = [any(_near(pixel(x, y), c) for c in FREE) for x, y in free]
+    assert np.mean(background) > 0.97, np.mean(background)
+
+    assert _near(pixel(*w.start[:2]), START)
+    assert _near(pixel(*w.goal[:2]), GOAL)
 
 
 @pytest.mark.parametrize(
@@ -81,7 +175,7 @@ def test_bad_input_exits_2_with_one_line_and_no_file(tmp_path, overrides, match)
     assert not out.exists()
 
 
-def test_unwritable_output_path_exits_2(tmp_path):
+def test_unwritable_output_path_exits_2(tmp_path, monkeypatch):
     missing = tmp_path / "no" / "such" / "dir" / "w.png"
     r = _run("render", "--out", str(missing))
     assert (
@@ -93,14 +187,45 @@ def test_unwritable_output_path_exits_2(tmp_path):
     locked = tmp_path / "locked"
     locked.mkdir()
     os.chmod(locked, 0o500)
+    # Root passes every permission check, so the folder is also refused as it is to
+    # any other user: the test then takes the same path whoever runs it.
+    access = os.access
+
+    def no_write_in_locked(path, mode, *args, **kwargs):
+        if mode & os.W_OK and os.path.realpath(path) == str(locked.resolve()):
+            return False
+        return access(path, mode, *args, **kwargs)
+
     try:
-        if os.access(locked, os.W_OK):  # running as root: permissions are not enforced
-            pytest.skip("permissions not enforced for this user")
-        r = _run("render", "--out", str(locked / "w.png"))
-        assert r.exit_code == 2 and "permission denied" in r.stderr
-        assert not (locked / "w.png").exists()
+        with monkeypatch.context() as m:
+            m.setattr(os, "access", no_write_in_locked)
+            r = _run("render", "--out", str(locked / "w.png"))
+        assert r.exit_code == 2 and len(r.stderr.strip().splitlines()) == 1, r.output
+        assert r.stderr.strip() == f"error: cannot write {locked / 'w.png'}: permission denied"
+        assert not list(locked.iterdir())
     finally:
         os.chmod(locked, 0o700)
+
+
+def test_a_write_refused_after_the_check_exits_2_and_leaves_nothing(tmp_path, monkeypatch):
+    """The folder looked writable, the write itself is refused (a quota, an ACL): one
+    line, exit 2, neither the picture nor its temporary file left."""
+    import errno
+    from pathlib import Path
+
+    out = tmp_path / "w.png"
+    write_bytes = Path.write_bytes
+
+    def refused(self, data):
+        if self.parent == tmp_path:
+            raise PermissionError(errno.EACCES, os.strerror(errno.EACCES), str(self))
+        return write_bytes(self, data)
+
+    monkeypatch.setattr(Path, "write_bytes", refused)
+    r = _run("render", "world=office", "--out", str(out), "--dpi", "20")
+    assert r.exit_code == 2, r.output
+    assert r.stderr.strip() == f"error: cannot write {out}: {os.strerror(errno.EACCES)}"
+    assert not list(tmp_path.iterdir())
 
 
 @pytest.mark.parametrize("command", ["render", "info"])
