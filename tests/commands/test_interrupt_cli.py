@@ -16,26 +16,31 @@ TESTS = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(TESTS / "experiment"))
 sys.path.insert(0, str(TESTS / "learn"))
 
+from sweep_episodes import held_at_gate, make_gate  # noqa: E402
 from sweep_helpers import ledger_rows  # noqa: E402
 from test_sweep_cli import _run  # noqa: E402
 from test_train_dqn_cli import TINY  # noqa: E402
 
 
-def _env() -> dict:
+def _env(**extra: str) -> dict:
     env = dict(os.environ)
     paths = [str(TESTS / "commands"), str(TESTS / "experiment"), str(TESTS / "learn")]
     env["PYTHONPATH"] = os.pathsep.join([*paths, env.get("PYTHONPATH", "")])
     env["OMP_NUM_THREADS"] = "1"
+    env.update(extra)
     return env
 
 
-def interrupt_when(args: list[str], ready, timeout: float = 300.0) -> tuple[int, str, str]:
-    """Run `navtuner ARGS` in its own process group, send SIGINT to the group once
-    `ready()` holds; (exit code, stdout, stderr). Fails if it ends first or any process
-    of the group outlives it by 15 s (a worker left running)."""
+def interrupt_when(
+    args: list[str], ready, timeout: float = 300.0, env: dict | None = None
+) -> tuple[int, str, str]:
+    """Run `navtuner ARGS` in its own process group (`env`: more environment), send
+    SIGINT to the group once `ready()` holds; (exit code, stdout, stderr). Fails if it
+    ends first or any process of the group outlives it by 15 s (a worker left running).
+    `timeout` only guards against a command that never gets ready."""
     proc = subprocess.Popen(
         [sys.executable, "-c", "from navtuner_cli.cli import main; main()", *args],
-        env=_env(),
+        env=_env(**(env or {})),
         start_new_session=True,
         # A shell's background job inherits SIGINT ignored, and so would the command
         # (Python keeps an ignored SIGINT ignored): give it a terminal's default.
@@ -87,19 +92,27 @@ def test_sweep_ctrl_c_keeps_finished_episodes_and_resumes(tmp_path, capsys, back
     args = [
         f"paths.runs_dir={tmp_path / 'runs'}",
         "sweep.name=cc",
-        "sweep.episode_fn=sweep_episodes:slow",
+        "sweep.episode_fn=sweep_episodes:gated",
         "sweep.seeds=60",
         "executor.n_jobs=2",
         f"executor.backend={backend}",
     ]
-    code, out, err = interrupt_when(["sweep", "-q", *args], lambda: _records(run) >= 4)
+    # Four episodes run, the next wait at the gate: Ctrl-C comes with episodes in
+    # flight and exactly four recorded, on a host of any speed. (The gate never opens:
+    # the interrupt must stop the waiting workers.)
+    gate = make_gate(tmp_path / "gate", 4)
+    code, out, err = interrupt_when(
+        ["sweep", "-q", *args],
+        lambda: held_at_gate(tmp_path / "gate") and _records(run) >= 4,
+        env=gate,
+    )
     assert code == 130 and out == ""
     line = _one_line(err)
     assert line.startswith("interrupted: finished episodes are kept in the ledger;")
     assert "`navtuner sweep -q paths.runs_dir=" in line and "runs the rest" in line
     before = _records(run)
-    assert 4 <= before < 60
-    code, out, _ = _run(["sweep", "-q", *args], capsys)
+    assert before == 4  # the episodes in flight left no record
+    code, out, _ = _run(["sweep", "-q", *args], capsys)  # no gate here: all run
     assert code == 0 and f"{60 - before} done, {before} skipped, 0 errors" in out
     keys = [k for k, _ in ledger_rows(run)]
     assert len(keys) == len(set(keys)) == 60
@@ -114,16 +127,20 @@ def test_collect_ctrl_c_writes_no_outputs_and_resumes(tmp_path, capsys):
         "collect.runs=2",
         "collect.bins.max_depth=[1.5,3.0,4.5]",
         "collect.bins.planner_frequency=[0.25,1.0]",
-        "collect.episode_fn=interrupt_episodes:slow_crafted",
+        "collect.episode_fn=interrupt_episodes:gated_crafted",
         "executor.n_jobs=2",
     ]
+    gate = make_gate(tmp_path / "gate", 2)
     code, out, err = interrupt_when(
-        ["collect", "-q", *args], lambda: _records(run / "max_depth") >= 2
+        ["collect", "-q", *args],
+        lambda: held_at_gate(tmp_path / "gate") and _records(run / "max_depth") >= 2,
+        env=gate,
     )
     assert code == 130
     assert _one_line(err).startswith("interrupted: finished episodes are kept in the ledger;")
     assert not any((run / f).exists() for f in ("dataset.npz", "best_values.json"))
     before = _records(run / "max_depth")
+    assert before == 2
     code, out, err = _run(["collect", "-q", *args, "executor.n_jobs=1"], capsys)
     assert code == 0, err
     assert f"{12 - before} done, {before} skipped" in out

@@ -6,7 +6,9 @@ hash), so any process gives the same result; variants sleep or raise.
 
 from __future__ import annotations
 
+import os
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -41,6 +43,56 @@ def quick(spec: EpisodeSpec) -> EpisodeResult:
 
 def slow(spec: EpisodeSpec) -> EpisodeResult:
     time.sleep(0.2)
+    return quick(spec)
+
+
+GATE = "NAVTUNER_TEST_GATE"  # a folder (see `make_gate`): episodes past its first ones wait
+
+
+def make_gate(folder: Path, free: int) -> dict:
+    """A gate in `folder` that lets the first `free` episodes through and holds every
+    later one until `open_gate`; the environment a command's workers need to see it."""
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / "free").write_text(str(free))
+    return {GATE: str(folder)}
+
+
+def open_gate(folder: Path) -> None:
+    (folder / "open").touch()
+
+
+def held_at_gate(folder: Path) -> bool:
+    """True once an episode past the free ones has started (and waits)."""
+    return (folder / f"started-{int((folder / 'free').read_text())}").exists()
+
+
+def wait_at_gate() -> None:
+    """Where the environment names a gate: take the next start number (creating
+    `started-<n>` exclusively, so each number has one owner across processes); from
+    number `free` on, wait until the gate opens. A test then acts on these files
+    instead of racing a clock against the workers. The wait gives up after 10
+    minutes, so a failed test leaves no worker behind for long."""
+    folder = os.environ.get(GATE)
+    if not folder:
+        return
+    gate = Path(folder)
+    n = 0
+    while True:
+        try:
+            (gate / f"started-{n}").open("x").close()
+            break
+        except FileExistsError:
+            n += 1
+    if n < int((gate / "free").read_text()):
+        return
+    give_up = time.monotonic() + 600
+    while not (gate / "open").exists() and time.monotonic() < give_up:
+        time.sleep(0.01)
+
+
+def gated(spec: EpisodeSpec) -> EpisodeResult:
+    """`quick`, held at the environment's gate (`wait_at_gate`) when there is one."""
+    wait_at_gate()
     return quick(spec)
 
 

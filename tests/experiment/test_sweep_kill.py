@@ -9,7 +9,7 @@ import subprocess
 import time
 
 import pytest
-from sweep_episodes import quick
+from sweep_episodes import held_at_gate, make_gate, open_gate, quick
 from sweep_helpers import cli_cmd, ledger_count, ledger_rows, worker_env
 
 from navtuner_cli.experiment.ledger import Ledger
@@ -17,33 +17,40 @@ from navtuner_cli.experiment.sweep import run_sweep
 from navtuner_cli.spec import EpisodeSpec
 
 N = 60
+FREE = 8  # episodes recorded before the kill
 
 
-def test_resume_after_kill_9(runs):
+def test_resume_after_kill_9(runs, tmp_path):
     overrides = [
         f"paths.runs_dir={runs}",
         "sweep.name=killed",
-        "sweep.episode_fn=sweep_episodes:slow",
+        "sweep.episode_fn=sweep_episodes:gated",
         f"sweep.seeds={N}",
         "executor.n_jobs=2",
     ]
+    # The first FREE episodes run; the next ones wait at the gate, so the kill comes
+    # while episodes are in flight and after exactly FREE records, however slow the host.
+    gate = tmp_path / "gate"
     proc = subprocess.Popen(
         cli_cmd("sweep", "--quiet", *overrides),
-        env=worker_env(),
+        env=worker_env(**make_gate(gate, FREE)),
         start_new_session=True,  # its own process group: the kill reaches the loky workers too
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
     )
     ledger = runs / "killed" / "ledger.sqlite"
-    deadline = time.monotonic() + 60
+    guard = time.monotonic() + 120  # a failure guard only: the wait is for the files
     try:
-        while ledger_count(ledger) < 8 and time.monotonic() < deadline and proc.poll() is None:
+        while not (held_at_gate(gate) and ledger_count(ledger) >= FREE):
+            assert proc.poll() is None, "the sweep ended before the kill"
+            assert time.monotonic() < guard, "the sweep never reached the gate"
             time.sleep(0.02)
     finally:
         os.killpg(proc.pid, signal.SIGKILL)
         proc.wait()
+        open_gate(gate)
     before = ledger_count(ledger)
-    assert 8 <= before < N, f"kill came too late or too early ({before} of {N} recorded)"
+    assert before == FREE  # the episodes held at the gate left no record
 
     db = sqlite3.connect(str(ledger))
     assert db.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
