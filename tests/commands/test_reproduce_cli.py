@@ -1,5 +1,6 @@
 """`navtuner reproduce`: the plan of each scale, refused inputs, stage skipping and
-resume (with stand-in stages), and, under -m slow, the smoke scale end to end."""
+resume (with stand-in stages), the real collect stage of the smoke scale alone, and,
+under -m slow, the smoke scale end to end."""
 
 from __future__ import annotations
 
@@ -336,3 +337,42 @@ def test_smoke_scale_end_to_end(tmp_path, capsys):
         assert (out / "report" / name).is_file(), name
     code, text, err = _run(["reproduce", "--scale", "smoke", "--out", str(out), "-q"], capsys)
     assert code == 0 and "0 units run, 17 done before" in text
+
+
+def test_the_real_collect_stage_of_the_smoke_scale_end_to_end(tmp_path, capsys):
+    """The cheap part of the slow test above, in the default suite: the first stage,
+    real episodes and all, on its own (--only), its outputs, and its rerun skipped."""
+    import numpy as np
+
+    from navtuner_cli.experiment.ledger import Ledger
+    from navtuner_cli.experiment.result import OUTCOMES
+
+    out = tmp_path / "study"
+    args = ["reproduce", "--scale", "smoke", "--only", "collect", "--out", str(out), "-q",
+            "executor.n_jobs=1", f"paths.runs_dir={tmp_path / 'runs'}"]  # fmt: skip
+    code, text, err = _run(args, capsys)
+    assert code == 0, err
+    assert "1 units run, 0 done before" in text, text
+    state = json.loads((out / R.STATE_FILE).read_text())
+    assert state["scale"] == "smoke" and list(state["units"]) == ["collect"]
+    assert state["units"]["collect"]["done"]
+    col = out / "collect_smoke"
+    recs = []
+    for param in ("max_depth", "planner_frequency"):  # one sweep per collected parameter
+        with Ledger(col / param, create=False) as ledger:
+            recs += list(ledger.records())
+    assert len(recs) == 16 and all(r["status"] == "done" for r in recs)  # 2 runs x 2 rho x 4 bins
+    for r in recs:  # real episodes: a real outcome of a 20 s episode at most
+        res = r["result"]
+        assert res["outcome"] in OUTCOMES and 0 < res["time"] <= 20.0 + 1e-6
+        assert np.isfinite(res["l_min"]) and res["l_min"] > 0 and res["path_length"] >= 0
+    best = json.loads((col / "best_values.json").read_text())
+    assert best and (col / "dataset.npz").is_file()
+    with np.load(col / "dataset.npz") as data:
+        n = len(data["X_ego"])  # one sample per tuner decision of every episode
+        assert int(data["episodes"]) == 16 and n >= 16
+        assert data["X_ego"].shape == (n, 512) and data["params"].shape[0] == n
+        assert set(np.unique(data["episode"])) == {r["key"] for r in recs}
+    assert not (out / "report").exists() and not list(out.glob("eval_*"))  # only the stage asked
+    code, text, err = _run(args, capsys)
+    assert code == 0 and "0 units run, 1 done before" in text, text
