@@ -78,7 +78,7 @@ def _fake_episode(time, wall, timing, replan_ms, outcome="success"):
 def recorded_bench(monkeypatch):
     """`run_bench` over stand-in episodes whose parts are known: (figures, what the
     stand-ins were asked)."""
-    from navtuner_cli.experiment import bench as B
+    from navtuner_cli.experiment import performance as B
 
     maze = {
         0: _fake_episode(30.0, 10.0, {"sensing": 2.0, "physics": 1.0, "tuner": 0.5,
@@ -141,7 +141,7 @@ def test_the_floor_runs_a_quarter_of_each_episode_at_least_6_s(recorded_bench):
 
 
 def test_a_replay_that_drives_another_episode_is_refused(monkeypatch, recorded_bench):
-    from navtuner_cli.experiment import bench as B
+    from navtuner_cli.experiment import performance as B
 
     monkeypatch.setattr(B, "planners_free_run", lambda spec, c, t: ("collision", 3.0, 1.0))
     with pytest.raises(RuntimeError, match="seed 0: replaying the episode's commands ended in"):
@@ -151,7 +151,7 @@ def test_a_replay_that_drives_another_episode_is_refused(monkeypatch, recorded_b
 def test_floor_run_scans_once_per_local_cycle_for_the_asked_sim_time(monkeypatch):
     """The floor loop on the real simulator, timed by a controlled clock."""
     from navtuner_cli.config import load_spec
-    from navtuner_cli.experiment import bench as B
+    from navtuner_cli.experiment import performance as B
     from navtuner_cli.sim.simulator import Simulator
 
     spec = load_spec(["world=maze", "obstacles.fraction=1.0", "seed=2"])
