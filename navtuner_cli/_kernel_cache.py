@@ -17,8 +17,9 @@ once.
 from __future__ import annotations
 
 import hashlib
-import os
 from pathlib import Path
+
+from navtuner_cli import atomic
 
 ROOT = Path(__file__).resolve().parent
 STAMP = "kernel-sources.stamp"
@@ -51,9 +52,7 @@ def check(root: Path = ROOT) -> bool:
             if f.parent.name == "__pycache__":
                 f.unlink(missing_ok=True)
         stamp.parent.mkdir(exist_ok=True)
-        tmp = stamp.with_name(f"{STAMP}.{os.getpid()}")
-        tmp.write_text(digest)
-        os.replace(tmp, stamp)
+        atomic.write_text(stamp, digest)
     except OSError:
         return False
     return True
@@ -74,8 +73,6 @@ def mark_warm(root: Path | None = None) -> None:
     stamp = root / "__pycache__" / WARM
     try:
         stamp.parent.mkdir(exist_ok=True)
-        tmp = stamp.with_name(f"{WARM}.{os.getpid()}")
-        tmp.write_text(sources_digest(root))
-        os.replace(tmp, stamp)
+        atomic.write_text(stamp, sources_digest(root))
     except OSError:
         pass

@@ -11,6 +11,7 @@ from typing import Annotated
 
 import typer
 
+from navtuner_cli import atomic
 from navtuner_cli.errors import NavTunerError
 from navtuner_cli.worlds.draw import draw_world
 
@@ -101,14 +102,10 @@ def _render(overrides, out: Path, dpi: int) -> None:
     finally:
         plt.close(fig)
     target = out.expanduser()
-    tmp = target.with_name(f".{target.name}.{os.getpid()}.tmp")
     try:  # whole or not at all: an interrupt leaves no half-written picture
-        tmp.write_bytes(buf.getvalue())
-        os.replace(tmp, target)
+        atomic.write_bytes(target, buf.getvalue())
     except OSError as exc:
         raise NavTunerError(f"cannot write {out}: {exc.strerror or exc}") from None
-    finally:
-        tmp.unlink(missing_ok=True)
     typer.echo(f"wrote {out} ({world.name}, {world.placed} of {world.requested} obstacles placed)")
 
 

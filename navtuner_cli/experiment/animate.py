@@ -19,13 +19,13 @@ from __future__ import annotations
 import os
 import shutil
 import subprocess
-import tempfile
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from navtuner_cli import atomic
 from navtuner_cli import params as P
 from navtuner_cli.errors import NavTunerError
 from navtuner_cli.worlds.draw import draw_world
@@ -100,32 +100,25 @@ def animate_episode(
     canvas.draw()
     background = canvas.copy_from_bbox(scene.fig.bbox)
     out = Path(out).expanduser()
-    fd, tmp_name = tempfile.mkstemp(prefix=f".{out.name}.", suffix=fmt, dir=out.resolve().parent)
-    os.close(fd)
-    tmp = Path(tmp_name)
-    writer = _GifWriter(tmp, fps) if fmt == ".gif" else _Mp4Writer(tmp, fps)
-    try:
-        for k, snap in enumerate(snaps):
-            if zoom > 0:  # a moving window: the world must be drawn again
-                scene.follow(snap)
-                canvas.draw()
-            else:
-                canvas.restore_region(background)
-            scene.update(snap, k == len(snaps) - 1)
-            scene.draw_moving()
-            frame = np.asarray(canvas.buffer_rgba())
-            writer.add(frame)
-            if progress is not None:
-                progress(k + 1)
-        writer.close()
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)  # mkstemp's 0600 is for the partial file only
-        os.replace(tmp, out)
-    except BaseException:
-        writer.abort()
-        tmp.unlink(missing_ok=True)
-        raise
+    with atomic.atomic_path(out, suffix=fmt) as tmp:
+        writer = _GifWriter(tmp, fps) if fmt == ".gif" else _Mp4Writer(tmp, fps)
+        try:
+            for k, snap in enumerate(snaps):
+                if zoom > 0:  # a moving window: the world must be drawn again
+                    scene.follow(snap)
+                    canvas.draw()
+                else:
+                    canvas.restore_region(background)
+                scene.update(snap, k == len(snaps) - 1)
+                scene.draw_moving()
+                frame = np.asarray(canvas.buffer_rgba())
+                writer.add(frame)
+                if progress is not None:
+                    progress(k + 1)
+            writer.close()
+        except BaseException:
+            writer.abort()
+            raise
     h, w = frame.shape[:2]
     return AnimationInfo(
         path=out, frames=len(snaps), duration=len(snaps) / fps,

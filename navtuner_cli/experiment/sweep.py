@@ -33,6 +33,7 @@ from dataclasses import dataclass, field
 from datetime import UTC, datetime
 from pathlib import Path
 
+from navtuner_cli import atomic
 from navtuner_cli.config import (
     check_sweep_name,
     compose,
@@ -504,17 +505,9 @@ def _write_files(plan: SweepPlan, command: str) -> None:
         "config_hash": plan.config_hash,
         "overrides": plan.overrides,
     }
-    _atomic_write(plan.run_dir / CONFIG_NAME, OmegaConf.to_yaml(plan.cfg, resolve=True))
-    _atomic_write(meta_path, json.dumps(meta, indent=2) + "\n")
-
-
-def _atomic_write(path: Path, text: str) -> None:
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    with open(tmp, "w") as fh:
-        fh.write(text)
-        fh.flush()
-        os.fsync(fh.fileno())
-    os.replace(tmp, path)
+    config_text = OmegaConf.to_yaml(plan.cfg, resolve=True)
+    atomic.write_text(plan.run_dir / CONFIG_NAME, config_text, fsync=True)
+    atomic.write_text(meta_path, json.dumps(meta, indent=2) + "\n", fsync=True)
 
 
 def _code_version(version: str) -> str:

@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import base64
 import json
-import os
 import sqlite3
 import zlib
 from dataclasses import dataclass
@@ -32,6 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
+from navtuner_cli import atomic
 from navtuner_cli import params as P
 from navtuner_cli.errors import NavTunerError
 from navtuner_cli.experiment.ledger import LEDGER_NAME, Ledger
@@ -234,12 +234,9 @@ def export(run_dir: Path | str, parameters, out: Path | str | None = None) -> tu
         "episodes": np.int64(episodes),
     }
     out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_name(f".{out.name}.{os.getpid()}.tmp.npz")
-    try:
+    # a reader never sees a half-written dataset; np.savez adds .npz to a name without it
+    with atomic.atomic_path(out, suffix=".npz") as tmp:
         np.savez_compressed(tmp, **arrays)
-        os.replace(tmp, out)  # a reader never sees a half-written dataset
-    finally:
-        tmp.unlink(missing_ok=True)
     return out, int(len(arrays["t"]))
 
 

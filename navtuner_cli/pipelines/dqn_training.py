@@ -59,7 +59,6 @@ from __future__ import annotations
 import csv
 import math
 import os
-import tempfile
 import time
 from collections import Counter, deque
 from collections.abc import Callable
@@ -68,6 +67,7 @@ from pathlib import Path
 
 import numpy as np
 
+from navtuner_cli import atomic
 from navtuner_cli import params as P
 from navtuner_cli.errors import NavTunerError
 from navtuner_cli.learn.training_world import TRAIN_WORLD, training_episode  # noqa: F401 - re-exported
@@ -283,13 +283,10 @@ class Trainer:
 
     def _write_log(self, rows: list[dict]) -> None:
         self.out.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=f".{LOG_FILE}.", suffix=".tmp", dir=self.out)
-        with os.fdopen(fd, "w", newline="") as fh:
+        with atomic.atomic_write(self.log_path, newline="", perms=0o644) as fh:
             w = csv.DictWriter(fh, fieldnames=LOG_COLUMNS)
             w.writeheader()
             w.writerows(rows)
-        os.chmod(tmp, 0o644)  # mkstemp's 0600 would hide the log from other readers
-        os.replace(tmp, self.log_path)
         self._log = open(self.log_path, "a", newline="")  # noqa: SIM115 - kept open for appends
         self._writer = csv.DictWriter(self._log, fieldnames=LOG_COLUMNS)
 

@@ -24,11 +24,10 @@ from __future__ import annotations
 
 import csv
 import math
-import os
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
+from navtuner_cli import atomic
 from navtuner_cli.errors import NavTunerError
 from navtuner_cli.pipelines.dqn_training import TRAIN_WORLD, TrainSetup, snapshots
 from navtuner_cli.runfolder import EVAL_COLUMNS, EVAL_LOG  # noqa: F401 - re-exported
@@ -173,10 +172,7 @@ def evaluate(setup: TrainSetup, quiet: bool = False, plot: bool = True) -> Greed
 
 
 def _write_csv(path: Path, columns, rows) -> None:
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    with os.fdopen(fd, "w", newline="") as fh:
+    with atomic.atomic_write(path, newline="", perms=0o644) as fh:
         w = csv.DictWriter(fh, fieldnames=list(columns))
         w.writeheader()
         w.writerows(rows)
-    os.chmod(tmp, 0o644)
-    os.replace(tmp, path)

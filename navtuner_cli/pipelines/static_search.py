@@ -39,6 +39,7 @@ from dataclasses import dataclass, field
 from datetime import UTC, datetime
 from pathlib import Path
 
+from navtuner_cli import atomic
 from navtuner_cli import params as P
 from navtuner_cli.errors import NavTunerError
 from navtuner_cli.policy import static_best
@@ -611,9 +612,8 @@ def finish(plan: StaticPlan, ran: int, errors: int, wall: float, command: str) -
         )
     plan.root.mkdir(parents=True, exist_ok=True)
     csv = plan.root / TRIALS_FILE
-    tmp = csv.with_name(f".{csv.name}.tmp")
-    pd.DataFrame(rows).to_csv(tmp, index=False)
-    tmp.replace(csv)
+    with atomic.atomic_write(csv, newline="") as fh:
+        pd.DataFrame(rows).to_csv(fh, index=False)
     best_path = plan.root / static_best.FILENAME
     figure = None
     if entries:

@@ -20,11 +20,11 @@ Both appear together when training ends; a refused input writes nothing.
 from __future__ import annotations
 
 import csv
-import os
 import time
 from dataclasses import dataclass
 from pathlib import Path
 
+from navtuner_cli import atomic
 from navtuner_cli.errors import NavTunerError
 from navtuner_cli.progress import progress_bar
 from navtuner_cli.runfolder import MODELS_DIR
@@ -149,11 +149,11 @@ def train_job(job: TrainJob, quiet: bool = False) -> str:
     made = [d for d in (job.out_dir.parent, job.out_dir) if not d.exists()]
     job.out_dir.mkdir(parents=True, exist_ok=True)
     log_path = job.out_dir / LOG_FILE
-    tmp_log = job.out_dir / f".{LOG_FILE}.{os.getpid()}.tmp"
     fields = ["epoch", "train_loss", "val_loss", *[f"val_acc_{n}" for n in job.names]]
     progress, task = _progress(job.name, int(sup.epochs), quiet)
     try:
-        with open(tmp_log, "w", newline="") as fh:
+        # the log appears, whole, only with the model
+        with atomic.atomic_write(log_path, newline="") as fh:
             writer = csv.DictWriter(fh, fieldnames=fields)
             writer.writeheader()
 
@@ -190,22 +190,20 @@ def train_job(job: TrainJob, quiet: bool = False) -> str:
                 weight_decay=float(sup.weight_decay),
                 groups=job.data.episode,
             )
-        model_path = model.save(
-            job.out_dir / "model.pt",
-            space=spec.space,
-            observation=spec.observation,
-            tuner=spec.name,
-            data=str(job.data.path.resolve()),
-            best_values=str(job.best_values.resolve()),
-            n_samples=len(job.data),
-            seed=job.seed,
-            config_hash=checkpoint.config_hash(spec),
-        )
-        os.replace(tmp_log, log_path)
+            model_path = model.save(
+                job.out_dir / "model.pt",
+                space=spec.space,
+                observation=spec.observation,
+                tuner=spec.name,
+                data=str(job.data.path.resolve()),
+                best_values=str(job.best_values.resolve()),
+                n_samples=len(job.data),
+                seed=job.seed,
+                config_hash=checkpoint.config_hash(spec),
+            )
     finally:
         if progress is not None:
             progress.stop()
-        tmp_log.unlink(missing_ok=True)
         for d in reversed(made):  # an interrupted first training leaves no empty folders
             if d.is_dir() and not any(d.iterdir()):
                 d.rmdir()

@@ -14,6 +14,7 @@ import json
 import math
 from pathlib import Path
 
+from navtuner_cli import atomic
 from navtuner_cli import params as P
 from navtuner_cli.errors import NavTunerError
 from navtuner_cli.runfolder import BEST_VALUES_FILE as FILENAME  # noqa: F401 - re-exported
@@ -72,10 +73,7 @@ def write(path: Path | str, table: dict) -> Path:
     validate(table)
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(path.suffix + ".tmp")
-    tmp.write_text(json.dumps(table, indent=2) + "\n")
-    tmp.replace(path)  # readers never see a half-written file
-    return path
+    return atomic.write_json(path, table, indent=2)  # readers never see a half-written file
 
 
 def read(path: Path | str) -> dict:

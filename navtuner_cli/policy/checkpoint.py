@@ -6,7 +6,8 @@ a file never runs pickled code. `state` holds tensors (numpy arrays are stored a
 tensors and come back as tensors), nested in dicts/lists; `meta` holds only
 str/int/float/bool/None, lists and str-keyed dicts.
 
-Writes are atomic (temporary file in the same folder, then `os.replace`): a
+Writes are atomic (`navtuner_cli.atomic`: a temporary file in the same folder,
+then `os.replace`): a
 training process killed mid-save leaves the previous checkpoint intact.
 
 `load(path, expect=...)` refuses, with a one-line `NavTunerError`, a missing or
@@ -19,13 +20,12 @@ from __future__ import annotations
 import datetime as _dt
 import hashlib
 import json
-import os
-import tempfile
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from navtuner_cli import atomic
 from navtuner_cli.errors import NavTunerError
 
 FORMAT = "navtuner-checkpoint"
@@ -99,16 +99,9 @@ def save(path, state: dict, meta: dict) -> Path:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     payload = {"format": FORMAT, "version": VERSION, "meta": meta, "state": _to_tensors(state)}
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            torch.save(payload, fh)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    # 0o600: the mode these files always had (they were written through mkstemp)
+    with atomic.atomic_write(path, "wb", perms=0o600, fsync=True) as fh:
+        torch.save(payload, fh)
     return path
 
 

@@ -17,9 +17,9 @@ from __future__ import annotations
 
 import json
 import math
-import os
 from pathlib import Path
 
+from navtuner_cli import atomic
 from navtuner_cli import params as P
 from navtuner_cli.errors import NavTunerError
 from navtuner_cli.runfolder import STATIC_BEST_FILE as FILENAME  # noqa: F401 - re-exported
@@ -130,7 +130,4 @@ def write(path: Path | str, table: dict) -> Path:
     """Write atomically: a reader never sees half a file."""
     path = Path(path)
     validate(table, str(path))
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    tmp.write_text(json.dumps(table, indent=2) + "\n")
-    os.replace(tmp, path)
-    return path
+    return atomic.write_json(path, table, indent=2)

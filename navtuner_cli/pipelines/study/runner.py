@@ -5,11 +5,11 @@ its wall time in reproduce.json.
 from __future__ import annotations
 
 import datetime as _dt
-import os
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
 
+from navtuner_cli import atomic
 from navtuner_cli.errors import NavTunerError
 from navtuner_cli.pipelines.study.rates import local_jobs
 from navtuner_cli.pipelines.study.state import check_resumable, write_state
@@ -82,9 +82,8 @@ def _copy_inputs(study: Study) -> None:
         if dest.is_file():
             continue
         dest.parent.mkdir(parents=True, exist_ok=True)
-        tmp = dest.with_name(f".{dest.name}.{os.getpid()}.tmp")
-        shutil.copyfile(src, tmp)
-        os.replace(tmp, dest)
+        with atomic.atomic_path(dest) as tmp:
+            shutil.copyfile(src, tmp)
 
 
 def _describe(unit: Unit) -> str:

@@ -6,10 +6,10 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import os
 from collections.abc import Sequence
 from pathlib import Path
 
+from navtuner_cli import atomic
 from navtuner_cli.errors import NavTunerError
 from navtuner_cli.pipelines.study.units import Study
 from navtuner_cli.runfolder import STUDY_STATE_FILE as STATE_FILE
@@ -29,10 +29,7 @@ def read_state(out: Path) -> dict | None:
 
 
 def write_state(out: Path, state: dict) -> None:
-    path = out / STATE_FILE
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    tmp.write_text(json.dumps(state, indent=1, sort_keys=True) + "\n")
-    os.replace(tmp, path)
+    atomic.write_json(out / STATE_FILE, state, indent=1, sort_keys=True)
 
 
 # What a unit reads from earlier stages: a DQN unit the collection's best values
