@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import shlex
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
 
 from navtuner_cli.errors import Interrupted
@@ -21,6 +21,20 @@ def command_line() -> str:
     import sys
 
     return shlex.join(["navtuner", *(sys.argv[1:] if _ARGV is None else _ARGV)])
+
+
+def recorded_command(
+    command: str, flags: Iterable[str | tuple[str, bool]] = (), overrides: Iterable[str] = ()
+) -> str:
+    """The command as a run records it (meta.json, static_best.json): `navtuner`, the
+    sub-command, its options in the order and spelling given here, then the overrides.
+
+    Unlike `command_line()` (what was typed, for the resume hints), this is the same
+    however the options were typed (-q or --quiet, before or after the overrides).
+    Each flag is a string, kept as it is ("--scale=quick"), or a (flag, on) pair of a
+    switch, kept only when on."""
+    kept = [f if isinstance(f, str) else f[0] for f in flags if isinstance(f, str) or f[1]]
+    return shlex.join(["navtuner", command, *kept, *overrides])
 
 
 @contextmanager

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import shlex
 from typing import Annotated
 
 import typer
@@ -45,17 +44,13 @@ def collect(
     dataset.npz, best_values.json and the best-value curves (Fig. 4) under
     runs/<collect.name>/. Finished episodes are skipped on rerun.
     """
-    from navtuner_cli.commands import resumable
+    from navtuner_cli.commands import recorded_command, resumable
     from navtuner_cli.commands.sweep import RESUME
     from navtuner_cli.pipelines.collection import run_collect
 
     overrides = list(overrides or [])
-    flags = [
-        f
-        for f, on in (("--retry-errors", retry_errors), ("--force", force), ("--quiet", quiet))
-        if on
-    ]
-    command = shlex.join(["navtuner", "collect", *flags, *overrides])
+    flags = [("--retry-errors", retry_errors), ("--force", force), ("--quiet", quiet)]
+    command = recorded_command("collect", flags, overrides)
     with resumable(RESUME):
         report = run_collect(
             overrides, force=force, retry_errors=retry_errors, quiet=quiet, command=command

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import shlex
 from pathlib import Path
 from typing import Annotated
 
@@ -79,7 +78,7 @@ def reproduce(
     Each finished unit is recorded in <out>/reproduce.json and skipped on rerun; an
     interrupted one resumes from its own checkpoints.
     """
-    from navtuner_cli.commands import resumable
+    from navtuner_cli.commands import recorded_command, resumable
     from navtuner_cli.pipelines import study as R
 
     try:
@@ -101,9 +100,9 @@ def reproduce(
         return
     study = R.select(study, picked, R.check_resumable(study))
     flags = [f"--scale={scale}", *([f"--out={out}"] if out is not None else [])]
-    flags += [f"--tuner={t}" for t in tuners or []] + (["--quiet"] if quiet else [])
+    flags += [f"--tuner={t}" for t in tuners or []] + [("--quiet", quiet)]
     flags += [f"--only={','.join(picked)}"] if picked else []
-    command = shlex.join(["navtuner", "reproduce", *flags, *(overrides or [])])
+    command = recorded_command("reproduce", flags, overrides or [])
     with resumable(
         f"finished units are recorded in {study.out / R.STATE_FILE}; `{{command}}` goes on "
         "from the unit that was running"

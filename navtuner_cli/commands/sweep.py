@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import shlex
 from typing import Annotated
 
 import typer
@@ -52,13 +51,13 @@ def sweep(
     ] = False,
 ) -> None:
     """Run the episodes of a sweep grid in parallel; finished episodes are skipped on rerun."""
-    from navtuner_cli.commands import resumable
+    from navtuner_cli.commands import recorded_command, resumable
     from navtuner_cli.experiment.sweep import run_multirun, run_sweep
 
     overrides = list(overrides or [])
-    flags = [f for f, on in (("-m", multirun), ("--retry-errors", retry_errors),
-                             ("--force", force), ("--quiet", quiet)) if on]
-    command = shlex.join(["navtuner", "sweep", *flags, *overrides])
+    flags = [("-m", multirun), ("--retry-errors", retry_errors)]
+    flags += [("--force", force), ("--quiet", quiet)]
+    command = recorded_command("sweep", flags, overrides)
     with resumable(RESUME):
         if multirun:
             reports = run_multirun(

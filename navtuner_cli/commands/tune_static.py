@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import shlex
 from typing import Annotated
 
 import typer
@@ -45,15 +44,12 @@ def tune_static(
     static_best.json (used by tuner=static), static_trials.csv and
     static_search.png under runs/<static.name>/. A rerun continues the studies.
     """
+    from navtuner_cli.commands import recorded_command
     from navtuner_cli.pipelines.static_search import run_static
 
     overrides = list(overrides or [])
-    flags = [
-        f
-        for f, on in (("--retry-errors", retry_errors), ("--force", force), ("--quiet", quiet))
-        if on
-    ]
-    command = shlex.join(["navtuner", "tune-static", *flags, *overrides])
+    flags = [("--retry-errors", retry_errors), ("--force", force), ("--quiet", quiet)]
+    command = recorded_command("tune-static", flags, overrides)
     say = None if quiet else (lambda msg: typer.echo(msg, err=True))
     report = run_static(
         overrides, force=force, retry_errors=retry_errors, quiet=quiet, command=command, say=say

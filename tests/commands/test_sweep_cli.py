@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+import shlex
 import subprocess
 import sys
 from pathlib import Path
@@ -13,6 +15,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "experiment"))
 from sweep_helpers import cli_cmd, ledger_rows, worker_env  # noqa: E402
 
 from navtuner_cli.cli import main  # noqa: E402
+from navtuner_cli.commands import recorded_command  # noqa: E402
 
 
 def _run(argv, capsys) -> tuple[int, str, str]:
@@ -47,6 +50,22 @@ def test_sweep_prints_summary_and_resumes(base, tmp_path, capsys):
     assert code == 2 and "use a new name or --force" in err
     code, out, _ = _run(["sweep", "--quiet", "--force", *base, grid, "sweep.seeds=4"], capsys)
     assert code == 0 and "24 done, 0 skipped" in out
+
+
+def test_meta_records_the_command_with_its_options_first_and_spelled_long(base, tmp_path, capsys):
+    grid = "sweep.axes={robot: [kinematic]}"
+    code, _, err = _run(["sweep", *base, grid, "sweep.seeds=1", "-q"], capsys)
+    assert code == 0, err
+    meta = json.loads((tmp_path / "runs" / "cli" / "meta.json").read_text())
+    assert meta["command"] == shlex.join(["navtuner", "sweep", "--quiet", *base, grid, "sweep.seeds=1"])
+
+
+def test_recorded_command_keeps_strings_and_switches_that_are_on():
+    flags = ["--scale=quick", ("--force", False), "--out=my runs", ("--quiet", True)]
+    assert recorded_command("reproduce", flags, ["a=1", "b=[x, y]"]) == (
+        "navtuner reproduce --scale=quick '--out=my runs' --quiet a=1 'b=[x, y]'"
+    )
+    assert recorded_command("tune-static") == "navtuner tune-static"
 
 
 def test_error_episodes_reported_and_retried(base, capsys):
