@@ -168,6 +168,14 @@ def owned_override(overrides, prefixes, keys) -> str | None:
     return None
 
 
+def refuse_owned(overrides, prefixes, keys, message: str) -> None:
+    """Refuse (NavTunerError) an override a command sets itself (`owned_override`);
+    `message` says why, with `{key}` standing for the key of the override."""
+    key = owned_override(overrides, prefixes, keys)
+    if key is not None:
+        raise NavTunerError(message.format(key=key))
+
+
 def to_object(cfg) -> NavTunerConfig:
     from omegaconf import OmegaConf
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from navtuner_cli.config import compose, conf_dir, episode_spec, to_object
+from navtuner_cli.config import compose, conf_dir, episode_spec, refuse_owned, to_object
 from navtuner_cli.errors import NavTunerError
 from navtuner_cli.spec import EpisodeSpec
 
@@ -159,3 +159,16 @@ def test_episode_specs_are_checked_as_they_are_made():
     OmegaConf.update(cfg, "obstacles.fraction", 1.5)
     with pytest.raises(NavTunerError, match=r"obstacles.fraction must be in \[0, 1\], got 1.5"):
         episode_spec(cfg)
+
+
+def test_refuse_owned_names_the_first_owned_key():
+    prefixes, keys, message = ("tuner", "seed"), ("obstacles.rho",), "`x` sets {key} itself"
+    refuse_owned(["world=maze", "obstacles.fraction=0.5"], prefixes, keys, message)
+    for overrides, key in [
+        (["world=maze", "++tuner.params.max_depth=2", "seed=1"], "tuner.params.max_depth"),
+        (["tuner@foo=bar"], "tuner@foo"),
+        (["~obstacles.rho"], "obstacles.rho"),
+    ]:
+        with pytest.raises(NavTunerError) as info:
+            refuse_owned(overrides, prefixes, keys, message)
+        assert str(info.value) == f"`x` sets {key} itself"

@@ -93,15 +93,10 @@ def normalize_overrides(overrides: Sequence[str]) -> list[str]:
     return out
 
 
-def _check_not_owned(overrides: Sequence[str]) -> None:
-    from navtuner_cli.config import owned_override
-
-    key = owned_override(overrides, _OWNED_PREFIXES, _OWNED_KEYS)
-    if key is not None:
-        raise NavTunerError(
-            f"`navtuner collect` sets {key} itself (tuner=fixed, sweep grid, seeds, "
-            "uniform obstacles): drop the override and use collect.* instead"
-        )
+_OWNED_MESSAGE = (
+    "`navtuner collect` sets {key} itself (tuner=fixed, sweep grid, seeds, "
+    "uniform obstacles): drop the override and use collect.* instead"
+)
 
 
 def collect_settings(cfg) -> dict:
@@ -193,13 +188,13 @@ def plan_collect(
     connect: bool = True,
 ) -> CollectPlan:
     """Validate a whole collection (every sweep, every cell), writing nothing."""
-    from navtuner_cli.config import compose, runs_dir
+    from navtuner_cli.config import compose, refuse_owned, runs_dir
     from navtuner_cli.experiment.cells import axes_of
     from navtuner_cli.experiment.executors import make_executor
     from navtuner_cli.experiment.sweep import check_group_root, plan_sweep
 
     overrides = normalize_overrides(overrides)
-    _check_not_owned(overrides)
+    refuse_owned(overrides, _OWNED_PREFIXES, _OWNED_KEYS, _OWNED_MESSAGE)
     cfg = compose(overrides)
     s = collect_settings(cfg)
     root = check_group_root(runs_dir(cfg) / s["name"], "a collection", "collect.name")

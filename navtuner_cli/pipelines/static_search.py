@@ -147,15 +147,10 @@ def static_settings(cfg) -> dict:
     }
 
 
-def _check_not_owned(overrides: Sequence[str]) -> None:
-    from navtuner_cli.config import owned_override
-
-    key = owned_override(overrides, _OWNED_PREFIXES, _OWNED_KEYS)
-    if key is not None:
-        raise NavTunerError(
-            f"`navtuner tune-static` sets {key} itself (the trial's fixed parameters, the "
-            "seeds, the worlds and levels): drop the override and use static.* instead"
-        )
+_OWNED_MESSAGE = (
+    "`navtuner tune-static` sets {key} itself (the trial's fixed parameters, the "
+    "seeds, the worlds and levels): drop the override and use static.* instead"
+)
 
 
 def study_name(world: str, fractions: list[float], per: str) -> str:
@@ -251,13 +246,13 @@ def plan_static(
     connect: bool = True,
 ) -> StaticPlan:
     """Validate a whole search (every study, its grid and storage), writing nothing."""
-    from navtuner_cli.config import compose, normalize_overrides, runs_dir
+    from navtuner_cli.config import compose, normalize_overrides, refuse_owned, runs_dir
     from navtuner_cli.experiment.cells import axes_of
     from navtuner_cli.experiment.executors import make_executor
     from navtuner_cli.experiment.sweep import check_group_root, plan_sweep
 
     overrides = normalize_overrides(list(overrides))
-    _check_not_owned(overrides)
+    refuse_owned(overrides, _OWNED_PREFIXES, _OWNED_KEYS, _OWNED_MESSAGE)
     cfg = compose(overrides)
     s = static_settings(cfg)
     root = check_group_root(runs_dir(cfg) / s["name"], "a static search", "static.name")

@@ -196,6 +196,15 @@ def test_owned_overrides_refused(tmp_path, override):
         C.plan_collect([f"paths.runs_dir={tmp_path}", override], connect=False)
 
 
+def test_owned_override_message(tmp_path):
+    with pytest.raises(NavTunerError) as info:
+        C.plan_collect([f"paths.runs_dir={tmp_path}", "obstacles.rho=1.0"], connect=False)
+    assert str(info.value) == (
+        "`navtuner collect` sets obstacles.rho itself (tuner=fixed, sweep grid, seeds, "
+        "uniform obstacles): drop the override and use collect.* instead"
+    )
+
+
 def test_plan_builds_single_coordinate_grids_without_writing(tmp_path):
     runs = tmp_path / "runs"
     ovs = [

@@ -47,7 +47,7 @@ def plan(
     extra_tuners: Sequence[str] = (),
 ) -> Study:
     """Read the scale, compose and check every stage's config; writes nothing."""
-    from navtuner_cli.config import compose, owned_override, runs_dir, to_object
+    from navtuner_cli.config import compose, refuse_owned, runs_dir, to_object
     from navtuner_cli.pipelines.collection import collect_settings
     from navtuner_cli.tuners.registry import check_spec
 
@@ -55,12 +55,13 @@ def plan(
     data = load_yaml(path)
     where = f"{path.name}:"
     overrides = list(overrides)
-    key = owned_override(overrides, OWNED_PREFIXES, OWNED_KEYS)
-    if key is not None:
-        raise NavTunerError(
-            f"reproduce sets {key} itself per stage (the scale's config); pass only "
-            "settings every stage shares, such as executor=dask or executor.n_jobs=4"
-        )
+    refuse_owned(
+        overrides,
+        OWNED_PREFIXES,
+        OWNED_KEYS,
+        "reproduce sets {key} itself per stage (the scale's config); pass only "
+        "settings every stage shares, such as executor=dask or executor.n_jobs=4",
+    )
     base = compose(overrides)  # the user's overrides alone: a bad one fails here, once
     if out is None:
         out = runs_dir(base) / f"reproduce_{scale}"
