@@ -18,7 +18,7 @@ import pandas as pd
 
 from navtuner_cli import params as P
 from navtuner_cli.errors import NavTunerError
-from navtuner_cli.experiment.ledger import LEDGER_NAME, Ledger
+from navtuner_cli.experiment.ledger import LEDGER_NAME, Ledger, decode_record
 from navtuner_cli.worlds.difficulty import METRICS as DIFFICULTY_METRICS
 
 RESULT_COLUMNS = (
@@ -170,19 +170,7 @@ def _fast_records(path: Path) -> list[dict]:
         rows = db.execute(_FAST_QUERY).fetchall()
     finally:
         db.close()
-    return [
-        {
-            "key": key,
-            "status": status,
-            "axes": json.loads(axes),
-            "spec": json.loads(spec),
-            "result": None if result is None else json.loads(result),
-            "error": error,
-            "finished_at": finished_at,
-            "host": host,
-        }
-        for key, status, axes, spec, result, error, finished_at, host in rows
-    ]
+    return [decode_record(row) for row in rows]
 
 
 def _read_ledger(path: Path) -> list[dict]:

@@ -209,17 +209,25 @@ class Ledger:
             "SELECT key, status, axes, spec, result, error, finished_at, host"
             " FROM episodes ORDER BY finished_at, key"
         )
-        for key, status, axes, spec, result, error, finished_at, host in rows:
-            yield {
-                "key": key,
-                "status": status,
-                "axes": json.loads(axes),
-                "spec": json.loads(spec),
-                "result": None if result is None else json.loads(result),
-                "error": error,
-                "finished_at": finished_at,
-                "host": host,
-            }
+        for row in rows:
+            yield decode_record(row)
+
+
+def decode_record(row) -> dict:
+    """One row of the episodes table, selected as (key, status, axes, spec, result,
+    error, finished_at, host), as the record `Ledger.records` yields: axes, spec and
+    result decoded from JSON (result None when the episode has none)."""
+    key, status, axes, spec, result, error, finished_at, host = row
+    return {
+        "key": key,
+        "status": status,
+        "axes": json.loads(axes),
+        "spec": json.loads(spec),
+        "result": None if result is None else json.loads(result),
+        "error": error,
+        "finished_at": finished_at,
+        "host": host,
+    }
 
 
 def _json_default(obj):

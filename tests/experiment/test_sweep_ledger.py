@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from navtuner_cli.errors import NavTunerError
-from navtuner_cli.experiment.ledger import Ledger
+from navtuner_cli.experiment.ledger import Ledger, decode_record
 
 
 def test_done_wins_and_errors_are_replaced(tmp_path):
@@ -32,6 +32,17 @@ def test_meta_and_numpy_values(tmp_path):
     with Ledger(tmp_path, create=False) as led:
         assert led.get_meta("config_hash") == "abc" and led.get_meta("nope", 7) == 7
         assert next(led.records())["result"] == {"x": 1.5, "v": [0, 1, 2]}
+
+
+def test_decode_record_is_what_records_yields():
+    row = ("k", "error", '{"seed": 1}', '{"seed": 1, "w": "maze"}', None, "Traceback", 2.5, "h")
+    assert decode_record(row) == {
+        "key": "k", "status": "error", "axes": {"seed": 1}, "spec": {"seed": 1, "w": "maze"},
+        "result": None, "error": "Traceback", "finished_at": 2.5, "host": "h",
+    }  # fmt: skip
+    assert decode_record(("k", "done", "{}", "{}", '{"x": [1]}', None, 1.0, "h"))["result"] == {
+        "x": [1]
+    }
 
 
 def test_missing_and_corrupt_ledgers_are_user_errors(tmp_path):
