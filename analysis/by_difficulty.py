@@ -128,16 +128,14 @@ def binned(d: pd.DataFrame, col: str, bins: int = 5) -> pd.DataFrame:
 
 def figure(ev: pd.DataFrame, bins: int = 5):
     """SR against obstacles placed and against each metric, binned per tuner."""
-    from analysis.figures import _legend, _new_figure, _rc
-
     d = with_difficulty(ev)
     axes = [PLACED, *DIFFICULTY_COLUMNS]
     labels = ["obstacles placed", *(LABELS[m] for m in METRICS)]
     tuners = style.tuner_order(d["tuner"].unique())
     cols = 3
     rows = int(np.ceil(len(axes) / cols))
-    with _rc():
-        fig = _new_figure(style.PANEL_WIDTH * cols * 0.8, style.PANEL_HEIGHT * rows + 0.5)
+    with style.rc_context():
+        fig = style.new_figure(style.PANEL_WIDTH * cols * 0.8, style.PANEL_HEIGHT * rows + 0.5)
         handles = {}
         for i, (col, label) in enumerate(zip(axes, labels, strict=True)):
             ax = fig.add_subplot(rows, cols, i + 1)
@@ -157,5 +155,6 @@ def figure(ev: pd.DataFrame, bins: int = 5):
             ax.set_ylim(-3, 103)
             if i % cols == 0:
                 ax.set_ylabel("success rate (%)")
-        _legend(fig, [handles[t] for t in tuners], [style.tuner_label(t) for t in tuners])
+        legend = [style.tuner_label(t) for t in tuners]
+        style.figure_legend(fig, [handles[t] for t in tuners], legend)
     return fig

@@ -22,25 +22,6 @@ from navtuner_cli import params as P
 NAVTUNER_SYSTEMS = ("fixed", "dqn_2d_scratch", "dqn_2d_warm", "dqn_2d_long", "dqn_7d")
 
 
-def _new_figure(width: float, height: float):
-    from matplotlib.figure import Figure
-
-    return Figure(figsize=(width, height), layout="constrained")
-
-
-def _rc():
-    import matplotlib
-
-    return matplotlib.rc_context(style.rc())
-
-
-def _legend(fig, handles, labels, ncol: int | None = None) -> None:
-    if not handles:
-        return
-    ncol = ncol or min(len(labels), 4)
-    fig.legend(handles, labels, loc="outside upper center", ncol=ncol, handlelength=1.8)
-
-
 def _scenes(ev: pd.DataFrame) -> list[str]:
     if ev.empty or "scene" not in ev:
         raise ValueError("no evaluation episodes")
@@ -63,8 +44,8 @@ def best_values(table: dict):
     value_selection.validate(table)
     names = [n for n in P.NAMES if n in table["parameters"]]
     rows, cols = style.grid_shape(len(names))
-    with _rc():
-        fig = _new_figure(style.PANEL_WIDTH * cols, 0.75 * style.PANEL_HEIGHT * rows + 0.2)
+    with style.rc_context():
+        fig = style.new_figure(style.PANEL_WIDTH * cols, 0.75 * style.PANEL_HEIGHT * rows + 0.2)
         axes = fig.subplots(rows, cols, squeeze=False, sharex=True)
         rhos = np.asarray(table["rhos"], dtype=float)
         for i, name in enumerate(names):
@@ -116,8 +97,8 @@ def success_rate(ev: pd.DataFrame):
     delta = tables.delta_table(stats)
     tuners = style.tuner_order(stats["tuner"].unique())
     rows, cols = style.grid_shape(len(scenes))
-    with _rc():
-        fig = _new_figure(
+    with style.rc_context():
+        fig = style.new_figure(
             style.PANEL_WIDTH * cols, style.PANEL_HEIGHT * rows + 0.8 * style.PANEL_HEIGHT + 0.5
         )
         gs = fig.add_gridspec(rows + 1, cols, height_ratios=[1.0] * rows + [0.8])
@@ -152,7 +133,7 @@ def success_rate(ev: pd.DataFrame):
         bar = fig.add_subplot(gs[rows, :])
         _delta_bars(bar, delta, scenes, tuners)
         order = [t for t in tuners if t in handles]
-        _legend(fig, [handles[t] for t in order], [style.tuner_label(t) for t in order])
+        style.figure_legend(fig, [handles[t] for t in order], [style.tuner_label(t) for t in order])
     return fig
 
 
@@ -206,8 +187,8 @@ def path_metric(ev: pd.DataFrame, metric: str = "path_length"):
         raise ValueError("no successful episodes")
     tuners = style.tuner_order(stats["tuner"].unique())
     rows, cols = style.grid_shape(len(scenes))
-    with _rc():
-        fig = _new_figure(style.PANEL_WIDTH * cols, 2 * style.PANEL_HEIGHT * rows + 0.6)
+    with style.rc_context():
+        fig = style.new_figure(style.PANEL_WIDTH * cols, 2 * style.PANEL_HEIGHT * rows + 0.6)
         parts = fig.subfigures(2, 1)
         handles: dict[str, object] = {}
         sections = (
@@ -245,7 +226,7 @@ def path_metric(ev: pd.DataFrame, metric: str = "path_length"):
             for ax in axes.flat[len(scenes) :]:
                 ax.set_visible(False)
         order = [t for t in tuners if t in handles]
-        _legend(fig, [handles[t] for t in order], [style.tuner_label(t) for t in order])
+        style.figure_legend(fig, [handles[t] for t in order], [style.tuner_label(t) for t in order])
     return fig
 
 
@@ -289,8 +270,8 @@ def navtuner(ev: pd.DataFrame):
     n_bars = len(systems) * len(scenes)
     cols = 1 if n_bars <= 12 else 2
     letters = [metrics.scene_short(s) for s in scenes]
-    with _rc():
-        fig = _new_figure(style.PANEL_WIDTH * cols, style.PANEL_HEIGHT + 0.3)
+    with style.rc_context():
+        fig = style.new_figure(style.PANEL_WIDTH * cols, style.PANEL_HEIGHT + 0.3)
         ax = fig.add_subplot()
         gap = 1.0
         ticks, ticklabels, centers = [], [], []
@@ -344,8 +325,8 @@ def training(logs: dict[str, pd.DataFrame], window: int | None = None):
     logged window, epsilon and loss; one colour per log."""
     if not logs:
         raise ValueError("no training logs")
-    with _rc():
-        fig = _new_figure(style.PANEL_WIDTH * 2, style.PANEL_HEIGHT * 2 + 0.3)
+    with style.rc_context():
+        fig = style.new_figure(style.PANEL_WIDTH * 2, style.PANEL_HEIGHT * 2 + 0.3)
         axes = fig.subplots(2, 2, sharex=True, squeeze=False)
         ax_ret, ax_sr, ax_eps, ax_loss = axes.flat
         handles, labels = [], []
@@ -381,7 +362,7 @@ def training(logs: dict[str, pd.DataFrame], window: int | None = None):
             ax_loss.set_yscale("log")
         for ax in axes[-1]:
             ax.set_xlabel("rollout")
-        _legend(fig, handles, labels, ncol=min(len(labels), 3))
+        style.figure_legend(fig, handles, labels, ncol=min(len(labels), 3))
     return fig
 
 
@@ -394,8 +375,8 @@ def greedy_curves(curves: dict):
     n = len(curves)
     cols = min(n, 2)
     rows = (n + cols - 1) // cols
-    with _rc():
-        fig = _new_figure(style.PANEL_WIDTH * cols, style.PANEL_HEIGHT * rows + 0.3)
+    with style.rc_context():
+        fig = style.new_figure(style.PANEL_WIDTH * cols, style.PANEL_HEIGHT * rows + 0.3)
         axes = fig.subplots(rows, cols, squeeze=False, sharey=True)
         for ax, (name, (log, ref)) in zip(axes.flat, curves.items(), strict=False):
             draw_greedy_curve(
@@ -418,8 +399,8 @@ def paired_forest(t: pd.DataFrame):
         raise ValueError("no paired comparisons")
     if len(t) > FOREST_MAX_ROWS and (t["level"] == "all").any():
         t = t[t["level"] == "all"]
-    with _rc():
-        fig = _new_figure(style.PANEL_WIDTH * 1.6, 0.6 + 0.22 * len(t))
+    with style.rc_context():
+        fig = style.new_figure(style.PANEL_WIDTH * 1.6, 0.6 + 0.22 * len(t))
         ax = fig.subplots()
         y = np.arange(len(t))[::-1]
         for yi, (_, r) in zip(y, t.iterrows(), strict=True):
@@ -444,8 +425,8 @@ def headline(t: pd.DataFrame):
     intervals) beside the paper's (hatched bars where the paper states them)."""
     if t is None or t.empty:
         raise ValueError("no headline rows")
-    with _rc():
-        fig = _new_figure(style.PANEL_WIDTH * 1.6, style.PANEL_HEIGHT)
+    with style.rc_context():
+        fig = style.new_figure(style.PANEL_WIDTH * 1.6, style.PANEL_HEIGHT)
         axes = fig.subplots(1, 2)
         x = np.arange(len(t))
         for ax, col, title in ((axes[0], "SR", "mean SR over worlds (%)"),
@@ -478,7 +459,7 @@ def headline(t: pd.DataFrame):
             ax.set_ylim(0, 1.12 * max(np.nanmax(np.append(tops, 0.0)),
                                       np.nanmax(np.append(paper, 0.0)), 1.0))  # fmt: skip
         handles, labels = axes[0].get_legend_handles_labels()
-        _legend(fig, handles, labels)
+        style.figure_legend(fig, handles, labels)
     return fig
 
 

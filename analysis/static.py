@@ -43,17 +43,11 @@ def best_table(table: dict) -> pd.DataFrame:
 
 def search_figure(table: dict, trials: pd.DataFrame):
     """History (SR per trial, best so far) and importances, one row per study."""
-    import matplotlib
-    from matplotlib.figure import Figure
-
     entries = table["entries"]
     if not entries:
         raise ValueError("no study in static_best.json")
-    with matplotlib.rc_context(style.rc()):
-        fig = Figure(
-            figsize=(2 * style.PANEL_WIDTH, style.PANEL_HEIGHT * len(entries)),
-            layout="constrained",
-        )
+    with style.rc_context():
+        fig = style.new_figure(2 * style.PANEL_WIDTH, style.PANEL_HEIGHT * len(entries))
         axes = np.atleast_2d(fig.subplots(len(entries), 2, squeeze=False))
         for (ax_h, ax_i), e in zip(axes, entries, strict=True):
             t = trials[(trials["study"] == e["study"]) & (trials["state"] == "complete")]

@@ -147,6 +147,29 @@ def rc() -> dict:
     }
 
 
+def rc_context():
+    """A context in which new figures take the paper's rcParams (`rc`)."""
+    import matplotlib
+
+    return matplotlib.rc_context(rc())
+
+
+def new_figure(width: float, height: float, layout: str | None = "constrained"):
+    """A matplotlib Figure of `width` x `height` inches, outside pyplot (no global
+    state, nothing to close); the paper's figures use the constrained layout."""
+    from matplotlib.figure import Figure
+
+    return Figure(figsize=(width, height), layout=layout)
+
+
+def figure_legend(fig, handles, labels, ncol: int | None = None) -> None:
+    """One legend for the whole figure, above the panels (nothing if no handles)."""
+    if not handles:
+        return
+    ncol = ncol or min(len(labels), 4)
+    fig.legend(handles, labels, loc="outside upper center", ncol=ncol, handlelength=1.8)
+
+
 def grid_shape(n_panels: int, max_columns: int = MAX_PANEL_COLUMNS) -> tuple[int, int]:
     cols = max(1, min(n_panels, max_columns))
     rows = max(1, -(-n_panels // cols))

@@ -1,10 +1,13 @@
-"""Training figures: a DQN's training log and its greedy learning curve."""
+"""Training figures: a DQN's training log and its greedy learning curve (PNG files,
+drawn outside pyplot, in matplotlib's default style rather than the paper's)."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
 import numpy as np
+
+from analysis import style
 
 
 def draw_greedy_curve(ax, rows, reference, label: str = "greedy", color=None) -> None:
@@ -29,28 +32,18 @@ def draw_greedy_curve(ax, rows, reference, label: str = "greedy", color=None) ->
 
 def plot_greedy_curve(rows, reference, path: Path, title: str = "") -> Path:
     """Greedy SR per snapshot with 95 % Wilson bars, DV and best-fixed levels."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(7, 3.6))
+    fig = style.new_figure(7, 3.6, layout=None)
+    ax = fig.subplots()
     draw_greedy_curve(ax, rows, reference, label=title)
     ax.set_title(f"{title}: greedy policy on held-out training episodes")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
-    plt.close(fig)
     return path
 
 
 def plot_training_curves(rows: list[dict], path: Path, title: str = "", window: int = 50) -> Path:
     """Return, success rate over the last `window` rollouts (the log's sr_window),
     epsilon and loss per rollout, to a PNG."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     def col(name):
         return np.array([float(r[name]) if r[name] != "" else np.nan for r in rows])
 
@@ -58,7 +51,8 @@ def plot_training_curves(rows: list[dict], path: Path, title: str = "", window: 
     ret = col("return")
     k = min(window, len(ret))
     smooth = np.convolve(ret, np.ones(k) / k, mode="valid")
-    fig, axes = plt.subplots(4, 1, figsize=(7, 9), sharex=True)
+    fig = style.new_figure(7, 9, layout=None)
+    axes = fig.subplots(4, 1, sharex=True)
     axes[0].plot(x, ret, ".", ms=2, alpha=0.4, label="per rollout")
     axes[0].plot(x[k - 1 :], smooth, lw=1.5, label=f"mean of {k}")
     axes[0].set_ylabel("return")
@@ -78,5 +72,4 @@ def plot_training_curves(rows: list[dict], path: Path, title: str = "", window: 
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110)
-    plt.close(fig)
     return path
