@@ -64,7 +64,7 @@ def _cells(d: pd.DataFrame, names: list[str]):
     key = [*paired.CELL, "seed"]
     series = []
     for name in names:
-        rows = d[paired._dv_mask(d)] if name == "fixed" else d[d["tuner"] == name]
+        rows = d[paired.dv_mask(d)] if name == "fixed" else d[d["tuner"] == name]
         series.append(rows.drop_duplicates(key).set_index(key)["success"])
     common = series[0].index
     for s in series[1:]:
@@ -97,7 +97,7 @@ def headline(ev: pd.DataFrame, boot: int = BOOT, seed: int = 0) -> pd.DataFrame 
     """One row per system present: mean SR and dSR over scenes (%) with bootstrap
     intervals, the paper's numbers, and the paired differences from DV; None when
     the data has no DV and NavTuner on shared problems."""
-    d = paired._problems(ev)
+    d = paired.problem_rows(ev)
     if d.empty:
         return None
     systems = _systems(d)
@@ -170,17 +170,17 @@ def table2_paired(ev: pd.DataFrame, world: str = "maze", fraction: float | None 
     if got is None:
         return None
     d, fraction = got
-    d = paired._problems(d)
+    d = paired.problem_rows(d)
     key = [*paired.CELL, "seed"]
     rows = []
     for walls in ("same", "different"):
         g = d[d["walls"] == walls]
-        dv = g[paired._dv_mask(g)].drop_duplicates(key).set_index(key)["success"]
+        dv = g[paired.dv_mask(g)].drop_duplicates(key).set_index(key)["success"]
         for tuner in style.tuner_order(g["tuner"].unique()):
             t = (
-                g[paired._dv_mask(g)]
+                g[paired.dv_mask(g)]
                 if tuner == "fixed"
-                else g[(g["tuner"] == tuner) & ~paired._dv_mask(g)]
+                else g[(g["tuner"] == tuner) & ~paired.dv_mask(g)]
             )
             t = t.drop_duplicates(key).set_index(key)["success"]
             if t.empty:

@@ -114,7 +114,9 @@ def level_label(placement, rho, fraction) -> str:
     return f"{str(placement).replace('nonuniform', 'non-uniform')}, {pct}"
 
 
-def _problems(ev: pd.DataFrame) -> pd.DataFrame:
+def problem_rows(ev: pd.DataFrame) -> pd.DataFrame:
+    """A copy of `ev` with the columns that tell problems apart and score them: rho
+    (NaN unless uniform), success and the level label."""
     d = ev.copy()
     # rho only tells problems apart under uniform placement.
     d["rho"] = np.where(d["placement"] == "uniform", d["rho"].astype(float), np.nan)
@@ -123,7 +125,8 @@ def _problems(ev: pd.DataFrame) -> pd.DataFrame:
     return d
 
 
-def _dv_mask(d: pd.DataFrame) -> pd.Series:
+def dv_mask(d: pd.DataFrame) -> pd.Series:
+    """The rows of the DV baseline: the fixed tuner at the default values."""
     return (d["tuner_kind"] == "fixed") & metrics.defaults_mask(d)
 
 
@@ -134,13 +137,13 @@ def paired_vs_dv(ev: pd.DataFrame) -> pd.DataFrame:
     finished episode). Pairs are the problems both ran; a problem run twice by
     one tuner (several runs loaded) counts once, by its first record.
     """
-    d = _problems(ev)
-    if d.empty or not _dv_mask(d).any():
+    d = problem_rows(ev)
+    if d.empty or not dv_mask(d).any():
         raise ValueError("no DV (fixed defaults) episodes to pair with")
     key = [*CELL, "seed"]
-    dv = d[_dv_mask(d)].drop_duplicates(key).set_index(key)["success"]
+    dv = d[dv_mask(d)].drop_duplicates(key).set_index(key)["success"]
     rows = []
-    others = d[~_dv_mask(d)]
+    others = d[~dv_mask(d)]
     if others.empty:
         raise ValueError("no tuner other than DV to compare")
     for tuner, g in others.groupby("tuner", sort=False):
@@ -192,7 +195,7 @@ def headroom(df: pd.DataFrame, min_configs: int = 2) -> pd.DataFrame:
     d = d[d["tuner_kind"] == "fixed"]
     if d.empty:
         raise ValueError("no fixed-tuner episodes")
-    d = _problems(metrics.add_scene(d))
+    d = problem_rows(metrics.add_scene(d))
     pcols = [f"param.{n}" for n in P.NAMES]
     d["config"] = [_config_label(r) for _, r in d[pcols].iterrows()]
     rows = []

@@ -28,7 +28,8 @@ _COORD_DECIMALS = 6  # coordinates equal to 1 um are one grid line when merging
 _FAR = 2.0**52  # "no solid cell" in the squared distance transform
 
 
-def _as_rects(rects) -> np.ndarray:
+def as_rects(rects) -> np.ndarray:
+    """Rectangles (x0, y0, x1, y1) as an (n, 4) float array; None or empty gives (0, 4)."""
     if rects is None:
         return np.zeros((0, 4))
     arr = np.asarray(rects, dtype=float)
@@ -45,8 +46,8 @@ def solid_rectangles(walls, holes=None) -> np.ndarray:
     Greedy merge: each free row run is grown upward as far as the same run stays
     solid, which turns a straight wall of blocks into one rectangle.
     """
-    walls = _as_rects(walls)
-    holes = _as_rects(holes)
+    walls = as_rects(walls)
+    holes = as_rects(holes)
     walls = walls[(walls[:, 2] > walls[:, 0]) & (walls[:, 3] > walls[:, 1])]
     if len(walls) == 0:
         return np.zeros((0, 4))
@@ -149,7 +150,7 @@ def _box_vertices(r: np.ndarray, z0: float, z1: float) -> np.ndarray:
 
 
 @functools.lru_cache(maxsize=64)
-def _prism_template(r_out, sides, z0, z1, caps):
+def prism_template(r_out, sides, z0, z1, caps):
     a = 2.0 * np.pi * np.arange(sides) / sides
     ring = np.column_stack([r_out * np.cos(a), r_out * np.sin(a)])
     v = np.vstack(
@@ -208,7 +209,7 @@ def world_mesh(
     Solids follow in order, walls first, then the obstacles; each solid's vertices
     and triangles form one block, and the blocks are built per kind at once.
     """
-    rects = _as_rects(rects)
+    rects = as_rects(rects)
     kinds: list = [None] * len(rects)  # per solid: None (box) or (circumradius, sides)
     boxes, centres = [], []  # obstacle boxes, prism centres, in order
     for ob in obstacles:
@@ -223,7 +224,7 @@ def world_mesh(
         return np.zeros((0, 3)), np.zeros(0, dtype=np.int32)
     z1 = float(height)
     box_f = _BOX_FACES if caps else _BOX_FACES[4:]
-    templates = {k: _prism_template(k[0], k[1], 0.0, z1, bool(caps)) for k in set(kinds) - {None}}
+    templates = {k: prism_template(k[0], k[1], 0.0, z1, bool(caps)) for k in set(kinds) - {None}}
     n_v = np.array([8 if k is None else len(templates[k][0]) for k in kinds])
     n_f = np.array([len(box_f) if k is None else len(templates[k][1]) for k in kinds])
     v_at = np.concatenate([[0], np.cumsum(n_v)])
@@ -238,7 +239,7 @@ def world_mesh(
     for k, members in groups.items():
         idx = np.asarray(members)
         if k is None:
-            v = _box_vertices(np.vstack([rects, _as_rects(boxes)]), 0.0, z1)
+            v = _box_vertices(np.vstack([rects, as_rects(boxes)]), 0.0, z1)
             f = box_f
         else:
             tv, f = templates[k]
@@ -254,7 +255,7 @@ def world_mesh(
 
 def inside_footprints(x: float, y: float, rects: np.ndarray, obstacles: Sequence[Obstacle]) -> bool:
     """True when (x, y) lies inside a wall rectangle or an obstacle footprint."""
-    r = _as_rects(rects)
+    r = as_rects(rects)
     if np.any((r[:, 0] <= x) & (x <= r[:, 2]) & (r[:, 1] <= y) & (y <= r[:, 3])):
         return True
     for ob in obstacles:
@@ -423,7 +424,7 @@ class ClearanceMap:
             else:
                 discs.append((g[0], g[1], g[2]))
         pad = 1e-9  # a footprint edge exactly on a cell line touches both cells
-        r = np.vstack([_as_rects(rects), _as_rects(boxes)])
+        r = np.vstack([as_rects(rects), as_rects(boxes)])
         if len(r):
             i0, i1 = self._spans(r[:, 0] - pad, r[:, 2] + pad, x0, nx)
             j0, j1 = self._spans(r[:, 1] - pad, r[:, 3] + pad, y0, ny)

@@ -22,7 +22,7 @@ from collections.abc import Iterable
 import numpy as np
 from numba import njit
 
-from navtuner_cli.sim.geometry import _as_rects, _prism_template, obstacle_footprint
+from navtuner_cli.sim.geometry import as_rects, obstacle_footprint, prism_template
 from navtuner_cli.worlds.base import Obstacle
 
 _TWO_PI = 2.0 * math.pi
@@ -48,14 +48,14 @@ class RayCaster:
         def box(x0, y0, x1, y1) -> np.ndarray:
             return np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]], dtype=float)
 
-        polys = [box(*r) for r in _as_rects(rects)]
+        polys = [box(*r) for r in as_rects(rects)]
         for ob in obstacles:
             kind, g = obstacle_footprint(ob, tol)
             if kind == "rect":
                 polys.append(box(*g))
             else:
                 cx, cy, r_out, sides = g
-                ring = _prism_template(float(r_out), int(sides), 0.0, 1.0, False)[0][:sides, :2]
+                ring = prism_template(float(r_out), int(sides), 0.0, 1.0, False)[0][:sides, :2]
                 # The same floats as the mesh's vertices: template + centre.
                 polys.append(ring + np.array([cx, cy]))
         counts = np.array([len(p) for p in polys], dtype=np.int64)

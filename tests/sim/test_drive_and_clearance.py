@@ -13,8 +13,8 @@ from sim_worlds import room
 from navtuner_cli.sim.geometry import (
     _FAR,
     ClearanceMap,
-    _as_rects,
     _squared_edt,
+    as_rects,
     obstacle_footprint,
 )
 from navtuner_cli.sim.simulator import Simulator
@@ -90,7 +90,7 @@ def _scipy_clearance(rects, obstacles, bounds, res=0.05, margin=1.0, tol=0.01):
         )
 
     pad = 1e-9
-    for r in _as_rects(rects):
+    for r in as_rects(rects):
         i0, i1 = span(r[0] - pad, r[2] + pad, x0, nx)
         j0, j1 = span(r[1] - pad, r[3] + pad, y0, ny)
         solid[j0:j1, i0:i1] = True
