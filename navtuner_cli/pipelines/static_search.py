@@ -38,6 +38,7 @@ from dataclasses import dataclass, field
 from datetime import UTC, datetime
 from pathlib import Path
 
+from navtuner_cli import atomic
 from navtuner_cli import params as P
 from navtuner_cli.errors import NavTunerError
 from navtuner_cli.policy import static_best
@@ -97,15 +98,10 @@ def static_settings(cfg) -> dict:
     }
 
 
-def _check_not_owned(overrides: Sequence[str]) -> None:
-    from navtuner_cli.config import owned_override
-
-    key = owned_override(overrides, _OWNED_PREFIXES, _OWNED_KEYS)
-    if key is not None:
-        raise NavTunerError(
-            f"`navtuner tune-static` sets {key} itself (the trial's fixed parameters, the "
-            "seeds, the worlds and levels): drop the override and use static.* instead"
-        )
+_OWNED_MESSAGE = (
+    "`navtuner tune-static` sets {key} itself (the trial's fixed parameters, the "
+    "seeds, the worlds and levels): drop the override and use static.* instead"
+)
 
 
 def study_name(world: str, fractions: list[float], per: str) -> str:
@@ -201,13 +197,13 @@ def plan_static(
     connect: bool = True,
 ) -> StaticPlan:
     """Validate a whole search (every study, its grid and storage), writing nothing."""
-    from navtuner_cli.config import compose, normalize_overrides, runs_dir
+    from navtuner_cli.config import compose, normalize_overrides, refuse_owned, runs_dir
     from navtuner_cli.experiment.cells import axes_of
     from navtuner_cli.experiment.executors import make_executor
     from navtuner_cli.experiment.sweep import check_group_root, plan_sweep
 
     overrides = normalize_overrides(list(overrides))
-    _check_not_owned(overrides)
+    refuse_owned(overrides, _OWNED_PREFIXES, _OWNED_KEYS, _OWNED_MESSAGE)
     cfg = compose(overrides)
     s = static_settings(cfg)
     root = check_group_root(runs_dir(cfg) / s["name"], "a static search", "static.name")
@@ -562,9 +558,8 @@ def finish(plan: StaticPlan, ran: int, errors: int, wall: float, command: str) -
         )
     plan.root.mkdir(parents=True, exist_ok=True)
     csv = plan.root / TRIALS_FILE
-    tmp = csv.with_name(f".{csv.name}.tmp")
-    pd.DataFrame(rows).to_csv(tmp, index=False)
-    tmp.replace(csv)
+    with atomic.atomic_write(csv, newline="") as fh:
+        pd.DataFrame(rows).to_csv(fh, index=False)
     best_path = plan.root / static_best.FILENAME
     figure = None
     if entries:

@@ -66,17 +66,18 @@ def plan(
     extra_tuners: Sequence[str] = (),
 ) -> Study:
     """Read the scale, compose and check every stage's config; writes nothing."""
-    from navtuner_cli.config import compose, owned_override, runs_dir
+    from navtuner_cli.config import compose, refuse_owned, runs_dir
 
     path = scale_path(scale)
     data = load_yaml(path)
     overrides = list(overrides)
-    key = owned_override(overrides, OWNED_PREFIXES, OWNED_KEYS)
-    if key is not None:
-        raise NavTunerError(
-            f"reproduce sets {key} itself per stage (the scale's config); pass only "
-            "settings every stage shares, such as executor=dask or executor.n_jobs=4"
-        )
+    refuse_owned(
+        overrides,
+        OWNED_PREFIXES,
+        OWNED_KEYS,
+        "reproduce sets {key} itself per stage (the scale's config); pass only "
+        "settings every stage shares, such as executor=dask or executor.n_jobs=4",
+    )
     base = compose(overrides)  # the user's overrides alone: a bad one fails here, once
     if out is None:
         out = runs_dir(base) / f"reproduce_{scale}"
