@@ -214,14 +214,16 @@ def test_a_write_refused_after_the_check_exits_2_and_leaves_nothing(tmp_path, mo
     from pathlib import Path
 
     out = tmp_path / "w.png"
-    write_bytes = Path.write_bytes
+    replace = os.replace
 
-    def refused(self, data):
-        if self.parent == tmp_path:
-            raise PermissionError(errno.EACCES, os.strerror(errno.EACCES), str(self))
-        return write_bytes(self, data)
+    # Whatever writes the picture, it is whole or absent: its last step is a rename
+    # into place, refused here as a full quota or an ACL would refuse it.
+    def refused(src, dst, *args, **kwargs):
+        if Path(dst).parent == tmp_path:
+            raise PermissionError(errno.EACCES, os.strerror(errno.EACCES), str(dst))
+        return replace(src, dst, *args, **kwargs)
 
-    monkeypatch.setattr(Path, "write_bytes", refused)
+    monkeypatch.setattr(os, "replace", refused)
     r = _run("render", "world=office", "--out", str(out), "--dpi", "20")
     assert r.exit_code == 2, r.output
     assert r.stderr.strip() == f"error: cannot write {out}: {os.strerror(errno.EACCES)}"
