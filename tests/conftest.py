@@ -1,0 +1,33 @@
+"""Suite-wide set-up: the numba kernels are compiled once, before any test runs.
+
+On a fresh checkout nothing is in numba's cache. Left to the tests, every pytest
+worker (the suite runs on several, `-n` in pyproject) would compile the same
+kernels at once inside whichever test first runs an episode, and that test's
+time would hold a minute of compiling. Compiled here, in the controller before
+the workers start, each kernel compiles once and the workers load it from the
+cache. `NAVTUNER_TEST_PRECOMPILE=0` skips it (a test that wants a cold cache makes
+its own package tree, see tests/test_kernel_cache.py).
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent / "nav"))
+
+
+def pytest_sessionstart(session):
+    if hasattr(session.config, "workerinput") or os.environ.get("NAVTUNER_TEST_PRECOMPILE") == "0":
+        return  # an xdist worker: the controller compiled them before starting it
+    from navtuner_cli.config import load_spec
+    from navtuner_cli.experiment.episode import compile_kernels
+    from planner_warmup import warmup
+
+    t0 = time.perf_counter()
+    compiled = compile_kernels(load_spec([]))
+    warmup()  # the planners' kernels that an episode may not reach (a fresh plan, a blocked one)
+    if compiled:
+        print(f"compiled the numba kernels in {time.perf_counter() - t0:.0f} s", file=sys.stderr)
