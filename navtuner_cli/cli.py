@@ -58,6 +58,7 @@ COMMANDS = (
     "collect",
     "tune_static",
     "train",
+    "mode_preset",
     "report",
     "reproduce",
     "bench",

@@ -22,9 +22,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parent / "nav"))
 def pytest_sessionstart(session):
     if hasattr(session.config, "workerinput") or os.environ.get("NAVTUNER_TEST_PRECOMPILE") == "0":
         return  # an xdist worker: the controller compiled them before starting it
+    from planner_warmup import warmup
+
     from navtuner_cli.config import load_spec
     from navtuner_cli.experiment.episode import compile_kernels
-    from planner_warmup import warmup
 
     t0 = time.perf_counter()
     compiled = compile_kernels(load_spec([]))
