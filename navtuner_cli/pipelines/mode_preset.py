@@ -37,12 +37,12 @@ class ModePreset:
 
     def yaml(self) -> str:
         top = self.modes[0]
-        snaps = (f"snapshot {self.rollouts[0]}" if len(self.rollouts) == 1
-                 else f"snapshots {self.rollouts[0]}-{self.rollouts[-1]}")  # fmt: skip
+        snaps = (f"snapshot at {self.rollouts[0]} rollouts" if len(self.rollouts) == 1
+                 else f"snapshots at {self.rollouts[0]}-{self.rollouts[-1]} rollouts")  # fmt: skip
         lines = [
             f"# {self.name}: the dominant setting of the greedy policy trained in",
             f"# {self.source}: held {100 * top.share:.1f} % of the driven time over the",
-            f"# {self.episodes} held-out greedy episodes of its {snaps} (rollouts),",
+            f"# {self.episodes} held-out greedy episodes of its {snaps},",
             "# held here for the whole episode by the fixed tuner.",
             f"# Written by `navtuner mode-preset {self.source} --name {self.name}`.",
             "defaults:",
