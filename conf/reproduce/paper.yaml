@@ -10,6 +10,8 @@ dqn:  # preset -> overrides; each is trained, then its greedy snapshots are eval
   dqn_2d_warm: []  # 1000 rollouts, the first 200 cloning the best values
   dqn_7d: []  # 4000 rollouts
   dqn_2d_long: []  # 4000 rollouts: the 2D NavTuner of the paper's Fig. 8
+baselines:  # fixed settings derived from the study's own trainings, evaluated as tuners
+  modes: [dqn_7d]  # dqn_7d_mode: the setting dqn_7d's greedy policy holds longest
 evaluation:
   overrides: [obstacles=test_types, episode.timeout=300]
   seed_start: 300000

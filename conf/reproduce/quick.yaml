@@ -10,6 +10,8 @@ dqn:
                 tuner.dqn.eval_episodes=20]
   dqn_7d: [tuner.dqn.rollouts=200, tuner.dqn.eval_every=100, tuner.dqn.eval_episodes=20]
   dqn_2d_long: [tuner.dqn.rollouts=200, tuner.dqn.eval_every=100, tuner.dqn.eval_episodes=20]
+baselines:  # fixed settings derived from the study's own trainings, evaluated as tuners
+  modes: [dqn_7d]  # dqn_7d_mode: the setting dqn_7d's greedy policy holds longest
 evaluation:
   overrides: [obstacles=test_types, episode.timeout=300]
   seed_start: 300000

@@ -4,6 +4,7 @@
 #   collect@T, greedy@T, evaluate:WORLD@T: worker-seconds per episode (time limit T s)
 #   dqn:SPACE@T: seconds per training rollout (2 actors and the learner)
 #   supervised:ARCH: seconds per (epoch x collection episode) of samples
+#   baselines: seconds per derived preset (reading a training's greedy episodes)
 #   report: seconds per report
 # Measured on a 2-core machine, 2026-12-17: collect@600, dqn:2d@600,
 # dqn:7d@600 and greedy@600 by the paper scale's collect, dqn_2d_scratch and
@@ -22,6 +23,7 @@ rates:
   dqn:7d@600: 0.465
   dqn:2d@30: 2.5
   dqn:7d@30: 2.5
+  baselines: 1.0  # not measured yet: reading one training's greedy ledgers, about a second
   supervised:linear: 0.0007
   supervised:mlp: 0.00089
   supervised:cnn: 0.0057

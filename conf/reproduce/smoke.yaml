@@ -11,6 +11,8 @@ dqn:
                 tuner.dqn.learning_starts=8]
   dqn_7d: *tiny
   dqn_2d_long: *tiny
+baselines:  # fixed settings derived from the study's own trainings, evaluated as tuners
+  modes: [dqn_7d]  # dqn_7d_mode: the setting dqn_7d's greedy policy holds longest
 evaluation:
   overrides: [obstacles=test_types, episode.timeout=40]
   seed_start: 300000

@@ -25,6 +25,7 @@ PAPER_TUNERS = {
     "fixed", "oracle", "classifier_linear", "classifier_mlp", "classifier_cnn",
     "regressor_linear", "regressor_mlp", "regressor_cnn",
     "dqn_2d_scratch", "dqn_2d_warm", "dqn_7d", "dqn_2d_long",
+    "dqn_7d_mode",  # derived by the study's baselines stage from its dqn_7d
 }  # fmt: skip
 
 
@@ -62,7 +63,8 @@ def test_paper_plan_has_the_papers_counts(plans):
     p = plans["paper"]
     assert set(p) >= {"scale", "stages", "evaluation", "projected_s", "projected_s_per_workers"}
     stages = {s["name"]: s for s in p["stages"]}
-    assert list(stages) == ["collect", "supervised", "dqn", "evaluate", "report"]
+    assert list(stages) == ["collect", "supervised", "dqn", "baselines", "evaluate", "report"]
+    assert stages["baselines"]["units"] == 1  # dqn_7d_mode, derived from the study's dqn_7d
     assert stages["collect"]["episodes"] == 3000
     assert stages["supervised"]["units"] == 6
     assert stages["dqn"]["rollouts"] == 1000 + 1000 + 4000 + 4000

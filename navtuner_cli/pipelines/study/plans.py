@@ -51,6 +51,7 @@ class _Planning:
     where: str
     checked: set[str] = field(default_factory=set)
     inputs: dict[str, str] = field(default_factory=dict)  # path in the study -> source
+    derived: list[str] = field(default_factory=list)  # presets the baselines stage writes
 
     def tuner(self, ovs: list[str]):
         from navtuner_cli.config import compose, to_object
@@ -87,7 +88,9 @@ def plan(
     collect, settings, collect_sel = _collect_unit(ctx, data)
     units = [collect]
     units += _supervised_units(ctx, data, collect_sel, settings, collect.episodes)
-    units += _dqn_units(ctx, data)
+    dqn_units = _dqn_units(ctx, data)
+    units += dqn_units
+    units += _baseline_units(ctx, data, dqn_units)
     evaluation, ev_units = _evaluation_units(ctx, data, extra_tuners)
     units += ev_units
     _check_seed_ranges(evaluation["seed_start"], max(evaluation["seeds"].values()), settings,
@@ -156,6 +159,37 @@ def _dqn_units(ctx: _Planning, data: dict) -> list[Unit]:
     return units
 
 
+def _baseline_units(ctx: _Planning, data: dict, dqn_units: list[Unit]) -> list[Unit]:
+    """Stage 3b: fixed settings derived from the study's own trainings, evaluated beside
+    the tuners: `modes` names DQN presets whose dominant setting (over the greedy
+    episodes of their last snapshot) becomes the fixed preset <preset>_mode."""
+    where = ctx.where
+    spec = data.get("baselines") or {}
+    if not isinstance(spec, dict):
+        raise NavTunerError(f"{where} baselines must map modes to a list of DQN presets")
+    unknown = sorted(set(spec) - {"modes"})
+    if unknown:
+        raise NavTunerError(f"{where} baselines.{unknown[0]}: unknown; known: modes")
+    trained = {u.info["preset"]: u for u in dqn_units}
+    units = []
+    for preset in _strs(spec.get("modes"), f"{where} baselines.modes"):
+        if preset not in trained:
+            raise NavTunerError(
+                f"{where} baselines.modes: {preset} is not a DQN preset the study trains "
+                f"({', '.join(trained)})"
+            )
+        if trained[preset].episodes == 0:  # no greedy snapshots evaluated
+            raise NavTunerError(
+                f"{where} baselines.modes: {preset} evaluates no greedy snapshots "
+                "(tuner.dqn.eval_every=0): its mode has no episodes to come from"
+            )
+        mode = f"{preset}_mode"
+        ctx.derived.append(mode)
+        units.append(Unit("baselines", f"baselines/{mode}", [], costs=[Cost("baselines", 1, False)],
+                          info={"preset": preset, "mode": mode, "train": f"train_{preset}"}))  # fmt: skip
+    return units
+
+
 def _evaluation_units(ctx: _Planning, data: dict, extra_tuners) -> tuple[dict, list[Unit]]:
     """Stage 4: one sweep per scene, every tuner on the same seeds; with the evaluation's
     summary (scenes, levels, tuners, seeds per scene, first seed)."""
@@ -169,7 +203,7 @@ def _evaluation_units(ctx: _Planning, data: dict, extra_tuners) -> tuple[dict, l
     if not isinstance(levels, list) or not levels:
         raise NavTunerError(f"{where} evaluation.levels must be a list of obstacle fractions")
     tuners = list(dict.fromkeys([*_strs(ev.get("tuners"), f"{where} evaluation.tuners"),
-                                 *extra_tuners]))  # fmt: skip
+                                 *ctx.derived, *extra_tuners]))  # fmt: skip
     if not tuners:
         raise NavTunerError(f"{where} evaluation.tuners is empty")
     seed_start = _int(ev.get("seed_start"), f"{where} evaluation.seed_start")
@@ -190,7 +224,7 @@ def _evaluation_units(ctx: _Planning, data: dict, extra_tuners) -> tuple[dict, l
                f"sweep.seed_start={seed_start}"]  # fmt: skip
         c = compose([*ctx.overrides, *ovs])
         for tname in tuners:  # every other tuner preset exists and is well formed (once)
-            if tname not in ctx.checked:
+            if tname not in ctx.checked and tname not in ctx.derived:
                 t = ctx.tuner([*ovs, f"tuner={tname}"])
                 if t.kind in LEARNED:
                     raise NavTunerError(

@@ -93,6 +93,8 @@ def _describe(unit: Unit) -> str:
         return "training on the collection's samples"
     if unit.stage == "dqn":
         return f"{unit.rollouts} training rollouts, then {unit.episodes} greedy-evaluation episodes"
+    if unit.stage == "baselines":
+        return f"the dominant setting of {unit.info['preset']}'s greedy policy as {unit.info['mode']}"
     if unit.stage == "evaluate":
         return f"{unit.episodes} evaluation episodes"
     return "drawing the report"
@@ -160,6 +162,21 @@ def _run_dqn(study: Study, unit: Unit, quiet: bool, command: str):
     return "; ".join(parts), measured
 
 
+def _run_baselines(study: Study, unit: Unit, quiet: bool, command: str):
+    from navtuner_cli import params as P
+    from navtuner_cli.pipelines.mode_preset import derive, write
+
+    t0 = time.perf_counter()
+    preset = derive(study.out / unit.info["train"], unit.info["mode"])
+    (study.conf_dir / "tuner").mkdir(parents=True, exist_ok=True)
+    write(preset, study.conf_dir / "tuner" / f"{preset.name}.yaml")
+    top = preset.modes[0]
+    values = ", ".join(f"{P.SYMBOLS[n]} {v:g}" for n, v in preset.params.items())
+    line = (f"{preset.name}: {values} (held {100 * top.share:.1f} % of the time over "
+            f"{preset.episodes} greedy episodes)")  # fmt: skip
+    return line, [_measure(unit.costs[0].key, 1, time.perf_counter() - t0)]
+
+
 def _run_evaluate(study: Study, unit: Unit, quiet: bool, command: str):
     from navtuner_cli.experiment.sweep import execute, plan_sweep
 
@@ -200,6 +217,7 @@ _RUNNERS = {
     "collect": _run_collect,
     "supervised": _run_supervised,
     "dqn": _run_dqn,
+    "baselines": _run_baselines,
     "evaluate": _run_evaluate,
     "report": _run_report,
 }

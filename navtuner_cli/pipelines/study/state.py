@@ -38,7 +38,8 @@ NEEDS = {
     "collect": (),
     "supervised": ("collect",),
     "dqn": ("collect",),
-    "evaluate": ("collect", "supervised", "dqn"),
+    "baselines": ("dqn",),
+    "evaluate": ("collect", "supervised", "dqn", "baselines"),
     "report": ("evaluate",),
 }
 

@@ -10,7 +10,7 @@ from navtuner_cli.runfolder import STUDY_STATE_FILE as STATE_FILE  # noqa: F401 
 from navtuner_cli.vocab import LEARNED_KINDS, MADE_BY_STUDY_KINDS
 
 SCALES = ("smoke", "quick", "paper")
-STAGES = ("collect", "supervised", "dqn", "evaluate", "report")
+STAGES = ("collect", "supervised", "dqn", "baselines", "evaluate", "report")
 RATES_FILE = "rates.yaml"  # conf/reproduce/rates.yaml: reference rates, when nothing is measured
 WORKERS = (4, 8, 16, 32)  # the cluster sizes --plan projects by default
 STATE_VERSION = 1
@@ -62,7 +62,16 @@ class Study:
     def stage_overrides(self, unit: Unit) -> list[str]:
         # The study's folder after the user's overrides: a paths.runs_dir given there
         # places the default --out and the measured rates, never a stage's files.
-        return [*self.overrides, f"paths.runs_dir={self.out}", *unit.overrides]
+        ovs = [*self.overrides, f"paths.runs_dir={self.out}", *unit.overrides]
+        if unit.stage == "evaluate" and self.conf_dir.is_dir():
+            # The presets the study derives itself (baselines) live in its own folder.
+            ovs.append(f"hydra.searchpath=[file://{self.conf_dir}]")
+        return ovs
+
+    @property
+    def conf_dir(self) -> Path:
+        """The study's own config folder: the tuner presets its baselines stage writes."""
+        return self.out / "conf"
 
 
 def scale_path(scale: str) -> Path:

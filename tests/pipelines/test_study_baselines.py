@@ -1,0 +1,66 @@
+"""The study's baselines stage: the dominant setting of its own dqn_7d as a preset that
+its evaluation runs beside the tuners."""
+
+from __future__ import annotations
+
+import pytest
+
+from navtuner_cli import params as P
+from navtuner_cli.errors import NavTunerError
+from navtuner_cli.experiment.ledger import Ledger
+from navtuner_cli.pipelines import study as R
+from navtuner_cli.pipelines.study import plans as study_plans
+from navtuner_cli.pipelines.study import runner as study_run
+
+DV = {n: getattr(P.DEFAULTS, n) for n in P.NAMES}
+HELD = {**DV, "max_depth": 5.0, "inflation_dist": 0.4}
+
+
+@pytest.fixture
+def smoke(tmp_path):
+    return R.plan("smoke", tmp_path / "study", [f"paths.runs_dir={tmp_path / 'runs'}"])
+
+
+def test_the_plan_derives_dqn_7d_mode_after_the_trainings_and_evaluates_it(smoke):
+    names = [u.name for u in smoke.units]
+    assert names.index("baselines/dqn_7d_mode") > names.index("dqn/dqn_7d")
+    assert names.index("baselines/dqn_7d_mode") < names.index("evaluate/maze")
+    assert smoke.evaluation["tuners"][-1] == "dqn_7d_mode"
+    ev = next(u for u in smoke.units if u.name == "evaluate/maze")
+    # Before the stage has written its presets the evaluation has no extra config folder.
+    assert not any(o.startswith("hydra.searchpath") for o in smoke.stage_overrides(ev))
+
+
+def test_a_mode_of_a_preset_the_study_does_not_train_is_refused(tmp_path, monkeypatch):
+    real = study_plans.load_yaml
+
+    def scale(path):
+        data = real(path)
+        data["baselines"] = {"modes": ["dqn_9d"]}
+        return data
+
+    monkeypatch.setattr(study_plans, "load_yaml", scale)
+    with pytest.raises(NavTunerError, match="dqn_9d is not a DQN preset the study trains"):
+        R.plan("smoke", tmp_path / "s", [f"paths.runs_dir={tmp_path / 'runs'}"])
+
+
+def test_the_stage_writes_the_preset_the_evaluation_then_composes(smoke):
+    from navtuner_cli.config import load_spec
+
+    greedy = smoke.out / "train_dqn_7d" / "greedy_eval" / "r000004"
+    greedy.mkdir(parents=True)
+    with Ledger(greedy) as ledger:
+        for i in range(2):
+            trace = [{"t": 0.0, **HELD}, {"t": 8.0, **DV}]  # HELD 8 s, DV 2 s
+            ledger.record(f"k{i}", {}, {"seed": i}, {"time": 10.0, "param_trace": trace})
+    unit = next(u for u in smoke.units if u.name == "baselines/dqn_7d_mode")
+    line, measured = study_run._run_baselines(smoke, unit, True, "")
+    assert line.startswith("dqn_7d_mode: d_LA 5") and "held 80.0 % of the time over 2" in line
+    path = smoke.conf_dir / "tuner" / "dqn_7d_mode.yaml"
+    assert path.is_file() and measured[0]["key"] == "baselines"
+    ev = next(u for u in smoke.units if u.name == "evaluate/maze")
+    ovs = smoke.stage_overrides(ev)
+    assert f"hydra.searchpath=[file://{smoke.conf_dir}]" in ovs
+    spec = load_spec([o for o in ovs if o.startswith("hydra.")] + ["tuner=dqn_7d_mode"])
+    assert spec.tuner.kind == "fixed" and spec.tuner.name == "dqn_7d_mode"
+    assert {n: spec.tuner.params[n] for n in P.NAMES} == HELD
