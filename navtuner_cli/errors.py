@@ -6,10 +6,19 @@ prints it on stderr and exits with code 2, without a traceback.
 """
 
 
+# Exit codes of the CLI: 0 done; 2 a user error (one line on stderr, nothing
+# half-written); 3 the work finished but some episodes raised (a sweep, a
+# collection or a static search: the summary says how many, their tracebacks are
+# in the ledgers and sweep.log, `--retry-errors` runs them again); 130 Ctrl-C.
+EXIT_USER_ERROR = 2
+EXIT_EPISODE_ERRORS = 3
+EXIT_INTERRUPTED = 130
+
+
 class NavTunerError(Exception):
     """A problem the user can fix; the message is one line."""
 
-    exit_code = 2
+    exit_code = EXIT_USER_ERROR
     label = "error"  # the CLI prints "<label>: <message>"
 
     def __init__(self, message: str):
@@ -20,5 +29,5 @@ class Interrupted(NavTunerError):
     """Ctrl-C: the work stopped with nothing half-written; the message says how to go on.
     Exit code 130, as a shell reports a process ended by SIGINT."""
 
-    exit_code = 130
+    exit_code = EXIT_INTERRUPTED
     label = "interrupted"

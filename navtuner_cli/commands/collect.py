@@ -6,6 +6,8 @@ from typing import Annotated
 
 import typer
 
+from navtuner_cli.errors import EXIT_EPISODE_ERRORS
+
 
 def register(app: typer.Typer) -> None:
     app.command(
@@ -56,9 +58,13 @@ def collect(
             overrides, force=force, retry_errors=retry_errors, quiet=quiet, command=command
         )
     typer.echo(report.summary())
-    if report.errors:
+    holes = sum(max(0, r.total - r.done_total) for _, r in report.sweeps)
+    if report.errors or holes:
+        what = (f"{report.errors} episodes raised" if report.errors
+                else f"{holes} episodes are recorded as errors")  # fmt: skip
         typer.echo(
-            f"{report.errors} episodes raised; their tracebacks are in the ledgers and sweep.log"
-            " files (rerun with --retry-errors)",
+            f"{what}; their tracebacks are in the ledgers and sweep.log files"
+            " (rerun with --retry-errors)",
             err=True,
         )
+        raise typer.Exit(EXIT_EPISODE_ERRORS)

@@ -6,6 +6,8 @@ from typing import Annotated
 
 import typer
 
+from navtuner_cli.errors import EXIT_EPISODE_ERRORS
+
 # Said on Ctrl-C: every finished episode is a committed ledger record, a rerun skips it.
 RESUME = "finished episodes are kept in the ledger; `{command}` runs the rest"
 
@@ -72,9 +74,11 @@ def sweep(
     for report in reports:
         typer.echo(report.summary())
     errors = sum(r.errors for r in reports)
-    if errors:
+    holes = sum(max(0, r.total - r.done_total) for r in reports)
+    if errors or holes:
+        what = f"{errors} episodes raised" if errors else f"{holes} episodes are recorded as errors"
         typer.echo(
-            f"{errors} episodes raised; their tracebacks are in the ledger and sweep.log"
-            " (rerun with --retry-errors)",
+            f"{what}; their tracebacks are in the ledger and sweep.log (rerun with --retry-errors)",
             err=True,
         )
+        raise typer.Exit(EXIT_EPISODE_ERRORS)

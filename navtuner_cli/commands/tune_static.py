@@ -6,6 +6,8 @@ from typing import Annotated
 
 import typer
 
+from navtuner_cli.errors import EXIT_EPISODE_ERRORS
+
 
 def register(app: typer.Typer) -> None:
     app.command(
@@ -61,3 +63,4 @@ def tune_static(
             "the studies' ledgers and sweep.log files (rerun with --retry-errors)",
             err=True,
         )
+        raise typer.Exit(EXIT_EPISODE_ERRORS)

@@ -10,6 +10,8 @@ from pathlib import Path
 
 import pytest
 
+from navtuner_cli.errors import EXIT_EPISODE_ERRORS
+
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "experiment"))
 
 from sweep_helpers import cli_cmd, ledger_rows, worker_env  # noqa: E402
@@ -71,11 +73,17 @@ def test_recorded_command_keeps_strings_and_switches_that_are_on():
 def test_error_episodes_reported_and_retried(base, capsys):
     ov = [*base, "sweep.episode_fn=sweep_episodes:failing", "sweep.seeds=8"]
     code, out, err = _run(["sweep", "-q", *ov], capsys)
-    assert code == 0 and "6 done, 0 skipped, 2 errors" in out and "--retry-errors" in err
-    code, out, _ = _run(["sweep", "-q", *ov], capsys)
+    # Finished, with holes: exit 3, so `navtuner sweep ... && navtuner report ...` stops.
+    assert code == EXIT_EPISODE_ERRORS == 3
+    assert "6 done, 0 skipped, 2 errors" in out and "2 episodes raised" in err
+    code, out, err = _run(["sweep", "-q", *ov], capsys)
     assert "0 done, 8 skipped, 0 errors" in out
+    assert code == 3 and "2 episodes are recorded as errors" in err and "--retry-errors" in err
     code, out, _ = _run(["sweep", "-q", "--retry-errors", *ov], capsys)
-    assert "0 done, 6 skipped, 2 errors" in out
+    assert code == 3 and "0 done, 6 skipped, 2 errors" in out
+    clean = [*base, "sweep.name=clean", "sweep.episode_fn=sweep_episodes:quick", "sweep.seeds=8"]
+    code, out, err = _run(["sweep", "-q", *clean], capsys)
+    assert code == 0 and err == ""
 
 
 @pytest.mark.parametrize(

@@ -128,6 +128,15 @@ def test_episode_errors_fail_their_trials(runs):
     assert "no complete trial" in report.summary()
 
 
+def test_a_search_whose_episodes_raised_exits_3(runs, capsys):
+    code, out, err = _cli(["tune-static", "-q", *_base(runs, fn="failing_landscape", trials=2,
+                                                        batch=2)])  # fmt: skip
+    assert code == 3 and "episodes raised and failed their trials" in err
+    code, _, err = _cli(["tune-static", "-q", *_base(runs, fn="landscape", trials=2, batch=2,
+                                                     name="clean")])  # fmt: skip
+    assert code == 0, err
+
+
 def test_resume_after_kill_continues_the_same_study(runs):
     overrides = _base(runs, fn="slow_landscape", trials=6, batch=2, seeds=8)
     env = worker_env()  # sweep_episodes and the repository on the path; add static_episodes
