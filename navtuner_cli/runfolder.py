@@ -13,6 +13,10 @@ a reader and its writer cannot drift apart. The layout, by job:
     train        models/<preset>/model.pt  models/<preset>/train_log.csv
     supervised
     reproduce    reproduce.json
+
+The shipped tuner files (navtuner_cli/shipped/, `policy.shipped`) keep the same
+names: models/<preset>/model.pt, best_values.json, static_best.json, and a
+manifest.json listing each with its provenance and sha256.
 """
 
 from __future__ import annotations
@@ -60,6 +64,10 @@ EVAL_REFERENCE_COLUMNS = (
 
 # the staged study (navtuner_cli.pipelines.study)
 STUDY_STATE_FILE = "reproduce.json"
+
+# the tuner files shipped with the package (navtuner_cli.policy.shipped)
+SHIPPED_DIR = "shipped"  # navtuner_cli/shipped/
+SHIPPED_MANIFEST = "manifest.json"
 
 # episode replays (navtuner replay)
 REPLAY_DIR = "replays"

@@ -68,6 +68,15 @@ def test_wheel_carries_packages_and_configs(wheel):
     assert not any(n.startswith("tests/") for n in names)
 
 
+def test_wheel_carries_the_shipped_tuner_files(wheel):
+    from navtuner_cli.policy import shipped
+
+    names = set(zipfile.ZipFile(wheel).namelist())
+    assert {"navtuner_cli/shipped/manifest.json", "navtuner_cli/shipped/README.md"} <= names
+    for entry in shipped.read_manifest():  # every file the manifest lists travels with it
+        assert f"navtuner_cli/shipped/{entry.path}" in names
+
+
 def test_wheel_installed_elsewhere_composes_from_its_own_conf(wheel, tmp_path):
     site = tmp_path / "site"
     zipfile.ZipFile(wheel).extractall(site)

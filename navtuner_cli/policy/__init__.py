@@ -5,5 +5,6 @@ that apply it (`tuners/`) and the code that learns or measures it (`learn/`,
 - `networks`: model inputs, the supervised and branching-Q networks, and their
   inference (greedy policy, supervised predictions);
 - `checkpoint`: model and training files (tensors + plain metadata);
-- `bestvalues`: the best_values.json format.
+- `bestvalues`: the best_values.json format;
+- `shipped`: the trained files shipped with the package (navtuner_cli/shipped/).
 """
