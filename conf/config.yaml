@@ -20,6 +20,10 @@ defaults:
 seed: 0
 paths:
   runs_dir: runs
+  # tuners with no file of their own (tuner.model / tuner.best_values, runs_dir) use
+  # the ones shipped with the package (navtuner_cli/shipped/); reproduce sets false
+  shipped: true
+  study: ""  # set by `navtuner reproduce`: the id of the study its stages run in
 
 # Hydra's own files (multirun only) stay inside the sweep's folder; the working
 # directory does not change.

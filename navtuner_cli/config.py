@@ -82,6 +82,12 @@ class StaticSpec:
 @dataclass
 class PathsSpec:
     runs_dir: str = "runs"
+    # a tuner finding no file of its own (config, runs folder) uses the one shipped
+    # with the package (navtuner_cli/shipped/); `navtuner reproduce` turns this off
+    shipped: bool = True
+    # the id of the study this config runs in (set by `navtuner reproduce`, recorded in
+    # the models it trains): its tuners refuse a model trained elsewhere; "" = none
+    study: str = ""
 
 
 @dataclass
@@ -199,25 +205,43 @@ def load_spec(overrides: list[str] | tuple[str, ...] = ()) -> EpisodeSpec:
     return episode_spec(compose(overrides))
 
 
-def load_runnable_spec(overrides: list[str] | tuple[str, ...] = ()) -> EpisodeSpec:
+def load_runnable_spec(
+    overrides: list[str] | tuple[str, ...] = (), note: Callable[[str], None] | None = None
+) -> EpisodeSpec:
     """`load_spec` with the tuner's files resolved under the config's runs folder
     (`with_tuner_files`): the spec of an episode about to run here."""
     cfg = compose(overrides)
-    return with_tuner_files(episode_spec(cfg), runs_dir(cfg))
+    return with_tuner_files(episode_spec(cfg), runs_dir(cfg), **tuner_file_options(cfg, note))
 
 
-def with_tuner_files(spec: EpisodeSpec, runs: Path | str) -> EpisodeSpec:
+def tuner_file_options(cfg, note: Callable[[str], None] | None = None) -> dict:
+    """The `with_tuner_files` options a composed config sets (paths.shipped, paths.study)."""
+    return {"shipped": bool(cfg.paths.shipped), "study": str(cfg.paths.study), "note": note}
+
+
+def with_tuner_files(
+    spec: EpisodeSpec,
+    runs: Path | str,
+    *,
+    shipped: bool = True,
+    study: str = "",
+    note: Callable[[str], None] | None = None,
+) -> EpisodeSpec:
     """`spec` with the files its tuner reads (trained model, best values) as absolute
-    paths, the newest under `runs` where the config leaves them empty: episodes then
-    record which files they used, and workers elsewhere need no lookup. The tuner is
-    built once here, so a missing, damaged or foreign file (a truncated model, a model
-    of another space, a best-values file that is not one) is a one-line error before
-    anything runs, not an error in every episode."""
-    from navtuner_cli.tuners.lookup import resolve
+    paths, where the config leaves them empty the newest under `runs`, else (with
+    `shipped`) the one shipped with the package: episodes then record which files
+    they used, and workers elsewhere need no lookup. `note` gets the line naming the
+    file and where it came from (`lookup.Found.line`). The tuner is built once here,
+    so a missing, damaged or foreign file (a truncated model, a model of another
+    space or another study, a best-values file that is not one) is a one-line error
+    before anything runs, not an error in every episode."""
+    from navtuner_cli.tuners.lookup import locate
     from navtuner_cli.tuners.registry import make_tuner
 
-    tuner = resolve(spec.tuner, runs)
+    tuner, found = locate(spec.tuner, runs, shipped=shipped, study=study)
     make_tuner(tuner, runs)
+    if found is not None and note is not None:
+        note(found.line(tuner.name))
     return spec if tuner == spec.tuner else dataclasses.replace(spec, tuner=tuner)
 
 
@@ -566,6 +590,8 @@ def _orchestration_rules() -> dict[str, Rule]:
         "sweep.seed_start": Int(0),
         "sweep.episode_fn": Rule("str", nonempty=True),  # importable: executors.resolve_fn
         "paths.runs_dir": Rule("str", nonempty=True),
+        "paths.shipped": FLAG,
+        "paths.study": TEXT,
         "collect.name": NAME,
         "collect.parameters": Rule("list", nonempty=True),  # names: collect.collect_settings
         "collect.rhos": Rule("list", nonempty=True, items=rho),

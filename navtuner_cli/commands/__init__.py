@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import shlex
-from collections.abc import Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 from contextlib import contextmanager
 
 from navtuner_cli.errors import Interrupted
@@ -46,3 +46,21 @@ def resumable(how: str) -> Iterator[None]:
         yield
     except KeyboardInterrupt:
         raise Interrupted(how.format(command=command_line())) from None
+
+
+def tuner_note(quiet: bool = False) -> Callable[[str], None]:
+    """Where a command says which file each tuner reads and where it came from
+    (`tuners.lookup.Found.line`): on stderr, so stdout (--json) stays the result; each
+    line once per command; nothing when `quiet` (the commands whose --quiet promises
+    only their summary lines)."""
+    import sys
+
+    seen: set[str] = set()
+
+    def note(line: str) -> None:
+        if quiet or line in seen:
+            return
+        seen.add(line)
+        print(line, file=sys.stderr, flush=True)
+
+    return note

@@ -45,6 +45,7 @@ def replay(
     quiet: anim.QuietOpt = False,
 ) -> None:
     """Re-run one recorded episode of a sweep from its spec and write its animation."""
+    from navtuner_cli.commands import tuner_note
     from navtuner_cli.config import with_tuner_files
     from navtuner_cli.experiment.episode import simulate
     from navtuner_cli.spec import EpisodeSpec
@@ -59,7 +60,7 @@ def replay(
         spec = EpisodeSpec.from_dict(record["spec"])
     except (TypeError, ValueError, KeyError) as exc:
         raise NavTunerError(f"cannot rebuild the episode from its recorded spec: {exc}") from None
-    spec = with_tuner_files(spec, Path(run_dir).resolve().parent)
+    spec = with_tuner_files(spec, Path(run_dir).resolve().parent, note=tuner_note())
     axes = ", ".join(f"{k}={v}" for k, v in sorted(record["axes"].items()) if k != "seed")
     typer.echo(f"replaying {record['key'][:8]} ({axes or 'no axes'}, seed {seed})")
     episode = simulate(spec, frame_every=every)

@@ -54,11 +54,12 @@ def run(
     quiet: QuietOpt = False,
 ) -> None:
     """Run one episode and print its outcome."""
-    from navtuner_cli.commands import resumable
+    from navtuner_cli.commands import resumable, tuner_note
     from navtuner_cli.config import load_runnable_spec
     from navtuner_cli.experiment.episode import simulate
 
-    spec = load_runnable_spec(overrides or [])
+    # the tuner's file, named on stderr (--quiet here only drops the progress bar)
+    spec = load_runnable_spec(overrides or [], note=tuner_note())
     if plot is not None:
         _check_writable(plot)
     if animate is not None:

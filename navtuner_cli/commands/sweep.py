@@ -51,7 +51,7 @@ def sweep(
     ] = False,
 ) -> None:
     """Run the episodes of a sweep grid in parallel; finished episodes are skipped on rerun."""
-    from navtuner_cli.commands import recorded_command, resumable
+    from navtuner_cli.commands import recorded_command, resumable, tuner_note
     from navtuner_cli.experiment.sweep import run_multirun, run_sweep
 
     overrides = list(overrides or [])
@@ -61,12 +61,14 @@ def sweep(
     with resumable(RESUME):
         if multirun:
             reports = run_multirun(
-                overrides, force=force, retry_errors=retry_errors, quiet=quiet, command=command
+                overrides, force=force, retry_errors=retry_errors, quiet=quiet, command=command,
+                note=tuner_note(quiet),
             )
         else:
             reports = [
                 run_sweep(
-                    overrides, force=force, retry_errors=retry_errors, quiet=quiet, command=command
+                    overrides, force=force, retry_errors=retry_errors, quiet=quiet, command=command,
+                    note=tuner_note(quiet),
                 )
             ]
     for report in reports:

@@ -36,13 +36,13 @@ def dqn(
     ] = True,
 ) -> None:
     """Train a DQN tuner in the training maze; resumes from the last checkpoint if killed."""
-    from navtuner_cli.commands import resumable
+    from navtuner_cli.commands import resumable, tuner_note
     from navtuner_cli.pipelines.dqn_training import prepare, train_with_progress
 
     overrides = list(overrides or [])
     if not any(o.split("=", 1)[0].lstrip("+~") == "tuner" for o in overrides):
         overrides.insert(0, "tuner=dqn_2d_scratch")
-    setup = prepare(overrides, name=name)
+    setup = prepare(overrides, name=name, note=tuner_note())
     every = setup.spec.tuner.dqn.checkpoint_every
     resume = f"`{{command}}` resumes from the last checkpoint (one every {every} rollouts)"
     with resumable(resume):

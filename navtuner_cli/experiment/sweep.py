@@ -28,7 +28,7 @@ import shutil
 import sqlite3
 import subprocess
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
 from pathlib import Path
@@ -41,6 +41,7 @@ from navtuner_cli.config import (
     error_line,
     normalize_overrides,
     runs_dir,
+    tuner_file_options,
     with_tuner_files,
 )
 from navtuner_cli.errors import NavTunerError
@@ -117,10 +118,12 @@ def plan_sweep(
     retry_errors: bool = False,
     connect: bool = True,
     job_axes: dict | None = None,
+    note: Callable[[str], None] | None = None,
 ) -> SweepPlan:
     """Validate a sweep completely, writing nothing. Raises NavTunerError (one line).
 
-    `job_axes` (a multirun job's swept overrides) are recorded with every cell's axes.
+    `job_axes` (a multirun job's swept overrides) are recorded with every cell's axes;
+    `note` gets, once per tuner, the line naming the file it reads and where it came from.
     """
     overrides = normalize_overrides(overrides)
     cfg = compose(overrides)
@@ -130,11 +133,12 @@ def plan_sweep(
     if job_axes:
         cells = [dataclasses.replace(c, axes={**job_axes, **c.axes}) for c in cells]
     root = runs_dir(cfg)
+    options = tuner_file_options(cfg, note)
     resolved: dict = {}
     for i, c in enumerate(cells):
         k = repr(c.spec.tuner)
         if k not in resolved:
-            resolved[k] = with_tuner_files(c.spec, root).tuner
+            resolved[k] = with_tuner_files(c.spec, root, **options).tuner
         if resolved[k] != c.spec.tuner:
             cells[i] = dataclasses.replace(c, spec=dataclasses.replace(c.spec, tuner=resolved[k]))
     run_dir = Path(run_dir) if run_dir is not None else root / name
@@ -288,9 +292,10 @@ def run_sweep(
     retry_errors: bool = False,
     quiet: bool = False,
     command: str = "",
+    note: Callable[[str], None] | None = None,
 ) -> SweepReport:
     """Plan and run one sweep (the `navtuner sweep` command without -m)."""
-    plan = plan_sweep(overrides, force=force, retry_errors=retry_errors)
+    plan = plan_sweep(overrides, force=force, retry_errors=retry_errors, note=note)
     return execute(plan, quiet=quiet, command=command)
 
 
@@ -304,11 +309,12 @@ def run_multirun(
     retry_errors: bool = False,
     quiet: bool = False,
     command: str = "",
+    note: Callable[[str], None] | None = None,
 ) -> list[SweepReport]:
     """One sweep per combination of the swept overrides, launched by Hydra's launcher.
 
     Every job is planned (validated) before Hydra starts, so a bad combination
-    fails with nothing written.
+    fails with nothing written; `note` gets the tuner file lines of that planning.
     """
     from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
     from hydra.core.override_parser.overrides_parser import OverridesParser
@@ -338,6 +344,7 @@ def run_multirun(
             run_dir=root / job_dirname(job, swept),
             force=force,
             retry_errors=retry_errors,
+            note=note,
         )
         plan.executor.close()
     if force:

@@ -117,8 +117,9 @@ class TrainSummary:
     mean_steps: float = float("nan")
 
 
-def prepare(overrides=(), name: str | None = None) -> TrainSetup:
-    """Compose and validate a training config; nothing is written."""
+def prepare(overrides=(), name: str | None = None, note=None) -> TrainSetup:
+    """Compose and validate a training config; nothing is written. `note` gets the
+    line naming the best-values file a warm start reads and where it came from."""
     from navtuner_cli.config import check_sweep_name, compose, episode_spec, runs_dir
     from navtuner_cli.policy import checkpoint
     from navtuner_cli.tuners.registry import check_spec
@@ -141,10 +142,13 @@ def prepare(overrides=(), name: str | None = None) -> TrainSetup:
     runs = runs_dir(cfg)
     table = None
     if tuner.init == "warm" and d.warm_rollouts > 0:
-        from navtuner_cli.tuners.lookup import best_values_path
+        from navtuner_cli.tuners.lookup import find_best_values
         from navtuner_cli.tuners.oracle import read_best_values
 
-        table = read_best_values(best_values_path(tuner, runs))
+        found = find_best_values(tuner, runs, shipped=bool(cfg.paths.shipped))
+        table = read_best_values(found.path)
+        if note is not None:
+            note(found.line(tuner.name))
     hashed = spec.to_dict()
     hashed["tuner"]["model"] = ""
     for key in _UNHASHED:
