@@ -93,6 +93,7 @@ class TrainSetup:
     config_hash: str
     expert_table: dict | None  # best values (warm start), else None
     overrides: tuple[str, ...] = ()  # the user's overrides, for the greedy evaluation
+    study: str = ""  # the id of the study it trains for (paths.study), kept in its models
 
     @property
     def n_obs(self) -> int:
@@ -155,7 +156,8 @@ def prepare(overrides=(), name: str | None = None, note=None) -> TrainSetup:
         hashed["tuner"]["dqn"].pop(key)
     config_hash = checkpoint.config_hash({"spec": hashed, "expert": table})
     return TrainSetup(
-        spec, name, runs / name / "models" / tuner.name, config_hash, table, tuple(overrides)
+        spec, name, runs / name / "models" / tuner.name, config_hash, table, tuple(overrides),
+        study=str(cfg.paths.study),
     )
 
 
@@ -260,7 +262,7 @@ class Trainer:
         from navtuner_cli.policy import checkpoint
 
         spec = self.setup.spec
-        meta = {"config_hash": self.setup.config_hash, "train_name": self.setup.name}
+        meta = self._meta()
         space, obs = spec.tuner.space, spec.tuner.observation
         # The log first: a kill between the two files leaves rows the state
         # will drop on resume, never a state without its rows.
@@ -268,6 +270,17 @@ class Trainer:
         state = {"agent": self.agent.state_dict(include_buffer=True), "labels": self.labels.state_dict()}
         checkpoint.save(self.state_path, state, self.agent.metadata(space, obs, **meta))
         self.agent.save(self.model_path, space, obs, include_buffer=False, **meta)
+
+    def _meta(self) -> dict:
+        """What every file of this training records besides the agent's metadata."""
+        meta = {
+            "config_hash": self.setup.config_hash,
+            "train_name": self.setup.name,
+            "seed": int(self.setup.spec.seed),
+        }
+        if self.setup.study:
+            meta["study"] = self.setup.study
+        return meta
 
     def snapshot_due(self) -> bool:
         """A greedy-evaluation snapshot is due after every `eval_every` rollouts
@@ -280,7 +293,7 @@ class Trainer:
     def snapshot(self) -> Path:
         """The current greedy policy, as a model file the dqn tuner loads."""
         spec = self.setup.spec
-        meta = {"config_hash": self.setup.config_hash, "train_name": self.setup.name}
+        meta = self._meta()
         path = snapshot_path(self.out, self.agent.rollouts)
         self.agent.save(path, spec.tuner.space, spec.tuner.observation, include_buffer=False, **meta)
         return path

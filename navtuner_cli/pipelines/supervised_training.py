@@ -44,6 +44,7 @@ class TrainJob:
     table: dict
     best_values: Path
     out_dir: Path
+    study: str = ""  # the id of the study it trains for (paths.study), kept in the model
 
 
 def _tuner_group_override(overrides: list[str]) -> str | None:
@@ -96,7 +97,7 @@ def plan_training(
     out_root = bv_path.parent / MODELS_DIR
     check_writable(out_root)
     jobs = []
-    for obj in objs:
+    for obj, cfg in zip(objs, configs, strict=True):
         spec = obj.tuner
         names = space(spec.space)
         dataset.labels(ds.rho, table, names, source=str(bv_path))  # refuses missing curves
@@ -117,6 +118,7 @@ def plan_training(
                 table=table,
                 best_values=bv_path,
                 out_dir=out_root / spec.name,
+                study=str(cfg.paths.study),
             )
         )
     if len({j.name for j in jobs}) != len(jobs):
@@ -200,6 +202,7 @@ def train_job(job: TrainJob, quiet: bool = False) -> str:
                 n_samples=len(job.data),
                 seed=job.seed,
                 config_hash=checkpoint.config_hash(spec),
+                **({"study": job.study} if job.study else {}),
             )
     finally:
         if progress is not None:

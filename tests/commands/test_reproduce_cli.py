@@ -207,7 +207,7 @@ def test_a_rate_scaled_from_another_time_limit_is_shown_as_used(tmp_path, monkey
 
 def _stand_ins(monkeypatch, calls, fail_at=None):
     def make(stage):
-        def runner(study, unit, quiet, command):
+        def runner(study, unit, quiet, command, note=None):
             if unit.name == fail_at:
                 raise KeyboardInterrupt
             calls.append(unit.name)
@@ -310,6 +310,61 @@ def test_failed_episodes_leave_the_unit_unfinished_and_run_again(tmp_path, monke
     with pytest.raises(NavTunerError, match="1 episodes of evaluate/.* the failed ones run again"):
         study_run._run_evaluate(study, unit, True, "cmd")
     assert seen == [True]  # the rerun retries what raised
+
+
+def test_the_study_keeps_its_id_and_turns_shipped_files_off(tmp_path, monkeypatch):
+    study = R.plan("smoke", tmp_path / "s")
+    assert study.id.startswith("smoke-") and len(study.id) == len("smoke-") + 12
+    unit = next(u for u in study.units if u.stage == "evaluate")
+    ovs = study.stage_overrides(unit)
+    assert "paths.shipped=false" in ovs and f"paths.study={study.id}" in ovs
+    _stand_ins(monkeypatch, [], fail_at="collect")
+    with pytest.raises(KeyboardInterrupt):
+        R.run(study, say=lambda s: None)
+    assert json.loads((study.out / R.STATE_FILE).read_text())["id"] == study.id
+    assert R.plan("smoke", tmp_path / "s").id == study.id  # a rerun is the same study
+    assert R.plan("smoke", tmp_path / "t").id != study.id
+
+
+def test_inside_the_study_only_its_own_models_are_used(tmp_path, monkeypatch):
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tuners"))
+    from tuner_helpers import save_dqn
+
+    from navtuner_cli.config import load_runnable_spec
+    from navtuner_cli.policy import checkpoint, shipped
+
+    # a shipped dqn_7d model, which outside the study any empty runs folder would use
+    root = tmp_path / "shipped"
+    root.mkdir()
+    monkeypatch.setattr(shipped, "ROOT", root)
+    save_dqn(tmp_path / "t" / "model.pt", space="7d")
+    shipped.add(tmp_path / "t" / "model.pt", preset="dqn_7d", kind="dqn", trained_by="x",
+                seeds=[0], commit="c")  # fmt: skip
+    assert load_runnable_spec(["tuner=dqn_7d", f"paths.runs_dir={tmp_path / 'empty'}"]).tuner.model
+    study = R.plan("smoke", tmp_path / "s")
+    unit = next(u for u in study.units if u.stage == "evaluate")
+    ovs = [*study.stage_overrides(unit), "tuner=dqn_7d"]
+    with pytest.raises(NavTunerError, match="shipped models are off here"):
+        load_runnable_spec(ovs)
+    # a model another study trained, found under this study's folder
+    path = study.out / "train_dqn_7d" / "models" / "dqn_7d" / "model.pt"
+    state, meta = checkpoint.load(tmp_path / "t" / "model.pt")
+    checkpoint.save(path, state, {**meta, "study": "smoke-0123456789ab"})
+    with pytest.raises(NavTunerError, match=r"trained by another study \(id smoke-0123456789ab\)"):
+        load_runnable_spec(ovs)
+    checkpoint.save(path, state, {**meta, "study": study.id})
+    assert load_runnable_spec(ovs).tuner.model == str(path.resolve())
+    # what the study trains records its id (and the training seed)
+    from navtuner_cli.pipelines.dqn_training import Trainer, prepare
+
+    dqn = next(u for u in study.units if u.name == "dqn/dqn_7d")
+    setup = prepare(study.stage_overrides(dqn))
+    assert setup.study == study.id
+    trainer = Trainer(setup)
+    try:
+        assert trainer._meta()["study"] == study.id and "seed" in trainer._meta()
+    finally:
+        trainer.close()
 
 
 @pytest.mark.slow

@@ -22,6 +22,7 @@ from navtuner_cli.pipelines.study.units import (
     Study,
     Unit,
     load_yaml,
+    new_id,
     scale_path,
 )
 from navtuner_cli.vocab import SUPERVISED_PRESETS
@@ -82,7 +83,7 @@ def plan(
     if out is None:
         out = runs_dir(base) / f"reproduce_{scale}"
     out = Path(os.path.abspath(os.path.expanduser(str(out))))
-    check_folder(out, scale, overrides)  # before the slower composing below
+    state = check_folder(out, scale, overrides)  # before the slower composing below
     ctx = _Planning(overrides, base, f"{path.name}:")
     collect, settings, collect_sel = _collect_unit(ctx, data)
     units = [collect]
@@ -94,7 +95,8 @@ def plan(
                        units, base)  # fmt: skip
     units.append(Unit("report", "report", [], costs=[Cost("report", 1, False)]))
     description = str(data.get("description", ""))
-    return Study(scale, out, overrides, units, evaluation, description, ctx.inputs)
+    study_id = str((state or {}).get("id") or new_id(scale))
+    return Study(scale, out, overrides, units, evaluation, description, ctx.inputs, study_id)
 
 
 def _collect_unit(ctx: _Planning, data: dict) -> tuple[Unit, dict, list[str]]:
@@ -218,10 +220,11 @@ def _evaluation_units(ctx: _Planning, data: dict, extra_tuners) -> tuple[dict, l
 def _tuner_inputs(spec, name: str, runs: Path) -> dict[str, str]:
     """The file a tuner the study does not make reads (a static tuner's
     static_best.json): the newest under the user's runs folder, or the configured
-    one, copied into <study>/inputs/<name>/ so the study keeps what it evaluated."""
+    one (never a shipped one), copied into <study>/inputs/<name>/ so the study keeps
+    what it evaluated."""
     from navtuner_cli.tuners.lookup import resolve
 
-    got = resolve(spec, runs)
+    got = resolve(spec, runs, shipped=False)
     files = {}
     for attr in ("model", "best_values"):
         path = getattr(got, attr, "")

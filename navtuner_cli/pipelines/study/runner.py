@@ -42,9 +42,14 @@ def run(
             "tuners": study.evaluation["tuners"],
             "created": _now(),
             "units": {},
+            "id": study.id,
         }
         write_state(study.out, state)
+    elif not state.get("id") and study.id:  # a study begun before studies had ids
+        state["id"] = study.id
+        write_state(study.out, state)
     _copy_inputs(study)
+    note = None if quiet else _once(say)
     results: list[UnitResult] = []
     ran_any = False
     n = len(study.units)
@@ -57,7 +62,7 @@ def run(
             continue
         say(f"{head}: {_describe(unit)}")
         t0 = time.perf_counter()
-        summary, measured = _RUNNERS[unit.stage](study, unit, quiet, command)
+        summary, measured = _RUNNERS[unit.stage](study, unit, quiet, command, note)
         wall = time.perf_counter() - t0
         state["units"][unit.name] = {
             "done": True,
@@ -71,6 +76,18 @@ def run(
         say(f"{head}: {summary} [{wall:.0f} s]")
         results.append(UnitResult(unit.name, False, wall, summary))
     return results
+
+
+def _once(say: Callable[[str], None]) -> Callable[[str], None]:
+    """`say`, each line once: a tuner's file is named once for the whole study."""
+    seen: set[str] = set()
+
+    def note(line: str) -> None:
+        if line not in seen:
+            seen.add(line)
+            say(line)
+
+    return note
 
 
 def _copy_inputs(study: Study) -> None:
@@ -112,7 +129,7 @@ def _measure(key: str, amount: float, wall: float, workers: int | None = 1) -> d
     }
 
 
-def _run_collect(study: Study, unit: Unit, quiet: bool, command: str):
+def _run_collect(study: Study, unit: Unit, quiet: bool, command: str, note=None):
     from navtuner_cli.pipelines.collection import execute_collect, plan_collect
 
     t0 = time.perf_counter()
@@ -126,7 +143,7 @@ def _run_collect(study: Study, unit: Unit, quiet: bool, command: str):
     return rep.summary(), measured
 
 
-def _run_supervised(study: Study, unit: Unit, quiet: bool, command: str):
+def _run_supervised(study: Study, unit: Unit, quiet: bool, command: str, note=None):
     from navtuner_cli.pipelines.supervised_training import plan_training, train_job
 
     t0 = time.perf_counter()
@@ -137,11 +154,11 @@ def _run_supervised(study: Study, unit: Unit, quiet: bool, command: str):
     return line, [_measure(c.key, c.amount, wall)]
 
 
-def _run_dqn(study: Study, unit: Unit, quiet: bool, command: str):
+def _run_dqn(study: Study, unit: Unit, quiet: bool, command: str, note=None):
     from navtuner_cli.pipelines.dqn_training import prepare, train_with_progress
     from navtuner_cli.pipelines.greedy_evaluation import evaluate
 
-    setup = prepare(study.stage_overrides(unit))
+    setup = prepare(study.stage_overrides(unit), note=note)
     t0 = time.perf_counter()
     result = train_with_progress(setup, quiet=quiet)
     t1 = time.perf_counter()
@@ -160,11 +177,11 @@ def _run_dqn(study: Study, unit: Unit, quiet: bool, command: str):
     return "; ".join(parts), measured
 
 
-def _run_evaluate(study: Study, unit: Unit, quiet: bool, command: str):
+def _run_evaluate(study: Study, unit: Unit, quiet: bool, command: str, note=None):
     from navtuner_cli.experiment.sweep import execute, plan_sweep
 
     t0 = time.perf_counter()
-    p = plan_sweep(study.stage_overrides(unit), retry_errors=True)
+    p = plan_sweep(study.stage_overrides(unit), retry_errors=True, note=note)
     todo = len(p.todo)
     rep = execute(p, quiet=quiet, command=command)
     wall = time.perf_counter() - t0
@@ -184,7 +201,7 @@ def _check_errors(errors: int, unit: Unit, where) -> None:
         )
 
 
-def _run_report(study: Study, unit: Unit, quiet: bool, command: str):
+def _run_report(study: Study, unit: Unit, quiet: bool, command: str, note=None):
     from navtuner_cli.pipelines.reporting import write_report
 
     t0 = time.perf_counter()

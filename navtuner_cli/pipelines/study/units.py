@@ -58,11 +58,17 @@ class Study:
     evaluation: dict
     description: str = ""
     inputs: dict = field(default_factory=dict)  # files copied in: path in the study -> source
+    id: str = ""  # recorded in reproduce.json and in every model the study trains
 
     def stage_overrides(self, unit: Unit) -> list[str]:
         # The study's folder after the user's overrides: a paths.runs_dir given there
-        # places the default --out and the measured rates, never a stage's files.
-        return [*self.overrides, f"paths.runs_dir={self.out}", *unit.overrides]
+        # places the default --out and the measured rates, never a stage's files. Its
+        # tuners read only what it made or copied in: no shipped files, and no model
+        # another study trained (paths.study, checked against the model's metadata).
+        own = [f"paths.runs_dir={self.out}", "paths.shipped=false"]
+        if self.id:
+            own.append(f"paths.study={self.id}")
+        return [*self.overrides, *own, *unit.overrides]
 
 
 def scale_path(scale: str) -> Path:
@@ -71,6 +77,13 @@ def scale_path(scale: str) -> Path:
     if scale not in SCALES:
         raise NavTunerError(f"unknown scale {scale!r}; use {', '.join(SCALES)}")
     return conf_dir() / "reproduce" / f"{scale}.yaml"
+
+
+def new_id(scale: str) -> str:
+    """A study's id: its scale and 12 random hex digits, e.g. paper-3f2a9c01b7d4."""
+    import uuid
+
+    return f"{scale}-{uuid.uuid4().hex[:12]}"
 
 
 def load_yaml(path: Path) -> dict:
