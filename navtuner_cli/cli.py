@@ -60,6 +60,7 @@ COMMANDS = (
     "train",
     "report",
     "reproduce",
+    "ship",
     "bench",
 )
 

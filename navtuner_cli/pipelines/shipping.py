@@ -1,0 +1,116 @@
+"""`navtuner ship`: add a trained tuner file from a run folder to the files shipped
+with the package (navtuner_cli/shipped/, `policy.shipped`).
+
+The preset names what is shipped: a learned preset its model (the newest
+models/<preset>/model.pt under the run folder, copied as weights only), the oracle
+its best_values.json, a static preset its static_best.json. The manifest entry
+records what trained it (by default the study whose folder holds the file:
+"navtuner reproduce --scale <scale>"), the training seeds (by default the seed the
+model records), the code commit (by default this checkout's) and held-out numbers.
+"""
+
+from __future__ import annotations
+
+import subprocess
+from collections.abc import Sequence
+from pathlib import Path
+
+from navtuner_cli.errors import NavTunerError
+from navtuner_cli.runfolder import STUDY_STATE_FILE
+from navtuner_cli.vocab import LEARNED_KINDS
+
+
+def _study_of(path: Path) -> dict | None:
+    """The reproduce.json of the study folder holding `path`, if any."""
+    import json
+
+    for folder in path.resolve().parents:
+        state = folder / STUDY_STATE_FILE
+        if state.is_file():
+            try:
+                return json.loads(state.read_text())
+            except (OSError, ValueError):
+                return None
+    return None
+
+
+def head_commit() -> str:
+    """The commit of the checkout this code runs from, or "" outside a git checkout."""
+    here = Path(__file__).resolve().parent
+    try:
+        out = subprocess.run(
+            ["git", "-C", str(here), "rev-parse", "HEAD"], capture_output=True, text=True, timeout=10
+        )
+    except (OSError, subprocess.SubprocessError):
+        return ""
+    return out.stdout.strip() if out.returncode == 0 else ""
+
+
+def source_file(run_dir: Path, tuner) -> Path:
+    """The file of `tuner` in `run_dir` (or `run_dir` itself, a file): the newest
+    under it, never a shipped one."""
+    from navtuner_cli.tuners import lookup
+
+    if run_dir.is_file():
+        return run_dir
+    if not run_dir.is_dir():
+        raise NavTunerError(f"no run folder {run_dir}")
+    if tuner.kind in LEARNED_KINDS:
+        return lookup.model_path(tuner, run_dir, shipped=False)
+    if tuner.kind == "oracle":
+        return lookup.best_values_path(tuner, run_dir, shipped=False)
+    return lookup.static_best_path(tuner, run_dir, shipped=False)
+
+
+def ship(
+    run_dir: Path | str,
+    preset: str,
+    *,
+    trained_by: str = "",
+    seeds: Sequence[int] = (),
+    commit: str = "",
+    held_out: dict | None = None,
+    folder: Path | None = None,
+):
+    """Copy the trained file of `preset` from `run_dir` into the shipped folder and
+    list it in the manifest; returns (manifest entry, source file)."""
+    import dataclasses
+
+    from navtuner_cli.config import compose, to_object
+    from navtuner_cli.policy import checkpoint, shipped
+    from navtuner_cli.tuners.registry import check_spec
+
+    tuner = check_spec(to_object(compose([f"tuner={preset}"])).tuner)
+    if tuner.kind not in (*LEARNED_KINDS, "oracle", "static"):
+        raise NavTunerError(f"tuner {preset} ({tuner.kind}) reads no file: nothing to ship")
+    tuner = dataclasses.replace(tuner, model="", best_values="")
+    src = source_file(Path(run_dir).expanduser(), tuner)
+    meta = checkpoint.load(src, {"kind": tuner.kind})[1] if tuner.kind in LEARNED_KINDS else {}
+    if tuner.kind in LEARNED_KINDS:
+        expect = {"space": tuner.space, "arch": tuner.arch, "observation": tuner.observation}
+        checkpoint.check_meta(meta, expect, src)  # the preset will be able to load it
+    if not trained_by:
+        state = _study_of(src)
+        if state is None or not state.get("scale"):
+            raise NavTunerError(
+                f"{src} is not in a study folder: say what trained it (--trained-by)"
+            )
+        trained_by = f"navtuner reproduce --scale {state['scale']}"
+    if not seeds:
+        if "seed" not in meta:
+            raise NavTunerError(f"{src} records no training seed: give it (--seed)")
+        seeds = [int(meta["seed"])]
+    commit = commit or head_commit()
+    if not commit:
+        raise NavTunerError("not in a git checkout: give the code commit (--commit)")
+    entry = shipped.add(
+        src,
+        preset=preset,
+        kind=tuner.kind,
+        trained_by=trained_by,
+        seeds=list(seeds),
+        commit=commit,
+        held_out=held_out,
+        folder=folder,
+    )
+    return entry, src
