@@ -61,6 +61,7 @@ COMMANDS = (
     "mode_preset",
     "report",
     "reproduce",
+    "ship",
     "bench",
 )
 

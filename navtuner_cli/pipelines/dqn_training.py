@@ -93,6 +93,7 @@ class TrainSetup:
     config_hash: str
     expert_table: dict | None  # best values (warm start), else None
     overrides: tuple[str, ...] = ()  # the user's overrides, for the greedy evaluation
+    study: str = ""  # the id of the study it trains for (paths.study), kept in its models
 
     @property
     def n_obs(self) -> int:
@@ -117,8 +118,9 @@ class TrainSummary:
     mean_steps: float = float("nan")
 
 
-def prepare(overrides=(), name: str | None = None) -> TrainSetup:
-    """Compose and validate a training config; nothing is written."""
+def prepare(overrides=(), name: str | None = None, note=None) -> TrainSetup:
+    """Compose and validate a training config; nothing is written. `note` gets the
+    line naming the best-values file a warm start reads and where it came from."""
     from navtuner_cli.config import check_sweep_name, compose, episode_spec, runs_dir
     from navtuner_cli.policy import checkpoint
     from navtuner_cli.tuners.registry import check_spec
@@ -141,17 +143,21 @@ def prepare(overrides=(), name: str | None = None) -> TrainSetup:
     runs = runs_dir(cfg)
     table = None
     if tuner.init == "warm" and d.warm_rollouts > 0:
-        from navtuner_cli.tuners.lookup import best_values_path
+        from navtuner_cli.tuners.lookup import find_best_values
         from navtuner_cli.tuners.oracle import read_best_values
 
-        table = read_best_values(best_values_path(tuner, runs))
+        found = find_best_values(tuner, runs, shipped=bool(cfg.paths.shipped))
+        table = read_best_values(found.path)
+        if note is not None:
+            note(found.line(tuner.name))
     hashed = spec.to_dict()
     hashed["tuner"]["model"] = ""
     for key in _UNHASHED:
         hashed["tuner"]["dqn"].pop(key)
     config_hash = checkpoint.config_hash({"spec": hashed, "expert": table})
     return TrainSetup(
-        spec, name, runs / name / "models" / tuner.name, config_hash, table, tuple(overrides)
+        spec, name, runs / name / "models" / tuner.name, config_hash, table, tuple(overrides),
+        study=str(cfg.paths.study),
     )
 
 
@@ -256,7 +262,7 @@ class Trainer:
         from navtuner_cli.policy import checkpoint
 
         spec = self.setup.spec
-        meta = {"config_hash": self.setup.config_hash, "train_name": self.setup.name}
+        meta = self._meta()
         space, obs = spec.tuner.space, spec.tuner.observation
         # The log first: a kill between the two files leaves rows the state
         # will drop on resume, never a state without its rows.
@@ -264,6 +270,17 @@ class Trainer:
         state = {"agent": self.agent.state_dict(include_buffer=True), "labels": self.labels.state_dict()}
         checkpoint.save(self.state_path, state, self.agent.metadata(space, obs, **meta))
         self.agent.save(self.model_path, space, obs, include_buffer=False, **meta)
+
+    def _meta(self) -> dict:
+        """What every file of this training records besides the agent's metadata."""
+        meta = {
+            "config_hash": self.setup.config_hash,
+            "train_name": self.setup.name,
+            "seed": int(self.setup.spec.seed),
+        }
+        if self.setup.study:
+            meta["study"] = self.setup.study
+        return meta
 
     def snapshot_due(self) -> bool:
         """A greedy-evaluation snapshot is due after every `eval_every` rollouts
@@ -276,7 +293,7 @@ class Trainer:
     def snapshot(self) -> Path:
         """The current greedy policy, as a model file the dqn tuner loads."""
         spec = self.setup.spec
-        meta = {"config_hash": self.setup.config_hash, "train_name": self.setup.name}
+        meta = self._meta()
         path = snapshot_path(self.out, self.agent.rollouts)
         self.agent.save(path, spec.tuner.space, spec.tuner.observation, include_buffer=False, **meta)
         return path
