@@ -517,6 +517,8 @@ def _tuner_rules() -> dict[str, Rule]:
         "tuner.supervised.weight_decay": NONNEG,
         "tuner.supervised.batch_size": COUNT,
         "tuner.supervised.val_fraction": Real(0.0, lt=1.0),
+        "tuner.supervised.patience": Int(1, null=True),  # null: no early stopping
+        "tuner.supervised.min_delta": NONNEG,
         "tuner.dqn.lr": POS,
         "tuner.dqn.gamma": FRACTION,
         "tuner.dqn.buffer_size": COUNT,

@@ -8,6 +8,7 @@ any worker process, and its hash identifies the episode in the run ledger.
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import hashlib
 import json
@@ -125,6 +126,12 @@ class SupervisedSpec:
     weight_decay: float = 0.0
     batch_size: int = 128
     val_fraction: float = 0.2  # held-out share of the samples, split by `seed`
+    # Early stopping: end training after `patience` epochs in a row without a validation
+    # loss at least `min_delta` below the best so far (None: run all `epochs`). The kept
+    # model is the epoch of lowest validation loss either way. Both fields came after
+    # ledgers were keyed: see ADDED_FIELDS.
+    patience: int | None = None
+    min_delta: float = 0.0
 
 
 @dataclass
@@ -215,9 +222,50 @@ class EpisodeSpec:
         return cls(**parts)
 
     def key(self) -> str:
-        """Stable hash of the spec: the episode's identity in a ledger."""
-        blob = json.dumps(self.to_dict(), sort_keys=True, separators=(",", ":"), default=str)
+        """Stable hash of the spec: the episode's identity in a ledger. Fields added to
+        the schema later are left out while they hold their "absent" value
+        (`ADDED_FIELDS`), so adding one re-keys no existing ledger."""
+        blob = json.dumps(
+            without_added_defaults(self.to_dict()),
+            sort_keys=True,
+            separators=(",", ":"),
+            default=str,
+        )
         return hashlib.sha256(blob.encode()).hexdigest()[:32]
+
+
+# Fields added to the schema after ledgers, sweeps and trainings were already keyed by a
+# hash of the whole spec or config: (section path, field, the value that means "absent",
+# i.e. the behaviour from before the field existed). Every identity hash
+# (`EpisodeSpec.key`, a sweep's config hash, a DQN training's config hash) leaves such a
+# field out while it holds that value, so adding a field changes no existing key and an
+# old ledger still resumes; set to anything else, the field enters the hash, and the
+# episode (or sweep) is a new one, as it should be. Add a row with every new field whose
+# default keeps the old behaviour; never remove a row (that re-keys every ledger).
+ADDED_FIELDS: tuple[tuple[tuple[str, ...], str, Any], ...] = (
+    (("tuner", "supervised"), "patience", None),
+    (("tuner", "supervised"), "min_delta", 0.0),
+)
+
+
+def without_added_defaults(data: dict) -> dict:
+    """A copy of a spec's (or a composed config's) plain dict without the `ADDED_FIELDS`
+    that hold their "absent" value; the input is left as it is."""
+    out = copy.deepcopy(data)
+    for path, name, absent in ADDED_FIELDS:
+        section = out
+        for part in path:
+            section = section.get(part) if isinstance(section, dict) else None
+        if not isinstance(section, dict) or name not in section:
+            continue
+        value = section[name]
+        # 0 and 0.0 are one value; False is not (to Python `False == 0.0`)
+        same = value is None if absent is None else (
+            not isinstance(value, bool) and value == absent
+        )
+        if same:
+            del section[name]
+    return out
 
 
 _SECTION_TYPES = {

@@ -49,6 +49,7 @@ from navtuner_cli.experiment.executors import make_executor, resolve_fn
 from navtuner_cli.experiment.ledger import LEDGER_NAME, Ledger
 from navtuner_cli.progress import progress_bar
 from navtuner_cli.runfolder import CONFIG_NAME, HYDRA_DIR, LOG_NAME, META_NAME  # noqa: F401 - re-exported
+from navtuner_cli.spec import without_added_defaults
 
 # Sections that say where and how a sweep runs, not what it computes.
 _NOT_IDENTITY = ("executor", "paths", "hydra", "collect", "static")
@@ -101,7 +102,9 @@ def config_hash(cfg) -> str:
     """Identity of a sweep: its resolved config without executor, paths, hydra, sweep.name."""
     from omegaconf import OmegaConf
 
-    data = OmegaConf.to_container(cfg, resolve=True)
+    # Fields added to the schema later leave the hash while "absent", as in an episode's
+    # key: an older sweep still resumes.
+    data = without_added_defaults(OmegaConf.to_container(cfg, resolve=True))
     for name in _NOT_IDENTITY:
         data.pop(name, None)
     data.get("sweep", {}).pop("name", None)

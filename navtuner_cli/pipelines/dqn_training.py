@@ -76,7 +76,7 @@ from navtuner_cli.runfolder import TRAIN_CURVES_FILE as CURVES_FILE
 from navtuner_cli.runfolder import TRAIN_LOG_COLUMNS as LOG_COLUMNS  # noqa: F401 - re-exported
 from navtuner_cli.runfolder import TRAIN_LOG_FILE as LOG_FILE
 from navtuner_cli.runfolder import TRAIN_STATE_FILE as STATE_FILE
-from navtuner_cli.spec import EpisodeSpec
+from navtuner_cli.spec import EpisodeSpec, without_added_defaults
 
 SR_WINDOW = 50  # rollouts in the logged success rate
 # Not part of the config hash: they change how long or how wide, not what is learnt.
@@ -145,7 +145,7 @@ def prepare(overrides=(), name: str | None = None) -> TrainSetup:
         from navtuner_cli.tuners.oracle import read_best_values
 
         table = read_best_values(best_values_path(tuner, runs))
-    hashed = spec.to_dict()
+    hashed = without_added_defaults(spec.to_dict())  # an older training still resumes
     hashed["tuner"]["model"] = ""
     for key in _UNHASHED:
         hashed["tuner"]["dqn"].pop(key)

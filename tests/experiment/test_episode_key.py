@@ -50,3 +50,30 @@ def test_the_ledger_records_an_episode_under_its_golden_key(runs):
     )
     assert (report.ran, report.errors) == (1, 0)
     assert ledger_rows(runs / "golden") == [(DEFAULT_SEED_7_KEY, "done")]
+
+
+def test_fields_added_later_leave_the_key_while_absent_and_enter_it_when_set():
+    # tuner.supervised.patience / min_delta came after ledgers were keyed: at their
+    # "absent" values (null, 0) the key is the one from before they existed ...
+    assert load_spec(["seed=7", "tuner.supervised.patience=null"]).key() == DEFAULT_SEED_7_KEY
+    assert load_spec(["seed=7", "tuner.supervised.min_delta=0"]).key() == DEFAULT_SEED_7_KEY
+    spec = _hand_built()
+    assert spec.tuner.supervised.patience is None
+    # ... and set, they make another episode.
+    patient = load_spec(["seed=7", "tuner.supervised.patience=10"])
+    assert patient.key() != DEFAULT_SEED_7_KEY
+    assert EpisodeSpec.from_dict(patient.to_dict()).key() == patient.key()
+    delta = load_spec(["seed=7", "tuner.supervised.min_delta=0.001"]).key()
+    assert delta not in (DEFAULT_SEED_7_KEY, patient.key())
+    # to_dict keeps every field: only the key leaves them out
+    assert patient.to_dict()["tuner"]["supervised"]["patience"] == 10
+    assert spec.to_dict()["tuner"]["supervised"]["patience"] is None
+
+
+def test_a_sweep_config_hash_leaves_out_the_absent_added_fields():
+    from navtuner_cli.config import compose
+    from navtuner_cli.experiment.sweep import config_hash
+
+    base = config_hash(compose([]))
+    assert config_hash(compose(["tuner.supervised.patience=null"])) == base
+    assert config_hash(compose(["tuner.supervised.patience=10"])) != base
