@@ -19,6 +19,12 @@ that of its snapped bins). With a validation split, the returned model is the
 epoch with the lowest validation loss (the networks overfit: the paper-scale
 classifier CNN reached train loss 0.13 against validation loss 1.45 at its
 last epoch); without one, the last epoch.
+
+Early stopping (`patience`): training ends after `patience` epochs in a row whose
+validation loss is not at least `min_delta` below the lowest one so far, i.e.
+`patience` epochs after the last gain; the kept model is still the epoch of lowest
+validation loss. Without a validation split there is nothing to watch and every
+epoch runs; `metrics["stop"]` says which of these happened.
 """
 
 from __future__ import annotations
@@ -108,13 +114,16 @@ def train_supervised(
     momentum: float = 0.9,
     weight_decay: float = 0.0,
     groups=None,
+    patience: int | None = None,
+    min_delta: float = 0.0,
 ) -> tuple[SupervisedModel, dict]:
     """Fit a classifier or regressor; returns (model, metrics).
 
     `X` is (N, n_obs + len(params_names)); `n_obs` defaults to that split.
     `metrics` = {"history": [per-epoch dicts], "final": the kept epoch's dict,
-    "best_epoch", "last": the last epoch's dict, "n_train", "n_val"}; `log`
-    receives each per-epoch dict as it is computed.
+    "best_epoch", "last": the last epoch's dict, "n_train", "n_val", "stop": how
+    training ended (`stop_info`)}; `log` receives each per-epoch dict as it is
+    computed. `patience` (None: off) and `min_delta` stop training early.
     """
     if task not in TASKS:
         raise NavTunerError(f"unknown supervised task {task!r}; choose one of {list(TASKS)}")
@@ -133,6 +142,12 @@ def train_supervised(
         raise NavTunerError(f"{len(X)} inputs but {len(targets)} labels")
     if not 0.0 <= val_fraction < 1.0:
         raise NavTunerError(f"val_fraction must lie in [0, 1), got {val_fraction}")
+    if patience is not None and (
+        isinstance(patience, bool) or not isinstance(patience, int | np.integer) or patience < 1
+    ):
+        raise NavTunerError(f"patience must be an integer >= 1 or None, got {patience!r}")
+    if not min_delta >= 0.0:
+        raise NavTunerError(f"min_delta must be >= 0, got {min_delta}")
 
     rng = np.random.default_rng(seed)
     val_idx, train_idx = validation_split(len(X), val_fraction, rng, groups)
@@ -173,6 +188,8 @@ def train_supervised(
     )
     history = []
     best_loss, best_epoch, best_state = float("inf"), 0, None
+    stopper = EarlyStop(patience, min_delta)
+    early = False
     for epoch in range(1, int(epochs) + 1):
         net.train()
         perm = train_idx[rng.permutation(len(train_idx))]
@@ -198,9 +215,15 @@ def train_supervised(
             if row["losses/val"] < best_loss:
                 best_loss, best_epoch = row["losses/val"], epoch
                 best_state = {k: v.detach().clone() for k, v in net.state_dict().items()}
+            stop = stopper.step(epoch, row["losses/val"])
+        else:
+            stop = False  # nothing to watch: every epoch runs
         history.append(row)
         if log is not None:
             log(row)
+        if stop and epoch < int(epochs):  # stopping at the last epoch is running them all
+            early = True
+            break
     if best_state is not None:
         net.load_state_dict(best_state)
     else:
@@ -213,6 +236,7 @@ def train_supervised(
         "last": history[-1] if history else {},
         "n_train": int(len(train_idx)),
         "n_val": int(n_val),
+        "stop": stop_info(len(history), early, patience, n_val),
     }
     model.meta = {
         "metrics": metrics["final"],
@@ -220,5 +244,38 @@ def train_supervised(
         "epochs": len(history),
         "n_train": metrics["n_train"],
         "n_val": n_val,
+        "stop": metrics["stop"],
     }
     return model, metrics
+
+
+class EarlyStop:
+    """The early-stopping rule over validation losses, one epoch at a time.
+
+    An epoch is a gain when its loss is below the lowest so far by at least
+    `min_delta` (0: any strictly lower loss); `step` is True once `patience` epochs
+    in a row have passed without one, i.e. at epoch (last gain + patience). With
+    `patience` None it is never True."""
+
+    def __init__(self, patience: int | None, min_delta: float = 0.0):
+        self.patience = patience
+        self.min_delta = float(min_delta)
+        self.best = float("inf")
+        self.gain_epoch = 0  # the last epoch that was a gain (0: none yet)
+
+    def step(self, epoch: int, loss: float) -> bool:
+        if loss < self.best and self.best - loss >= self.min_delta:
+            self.best, self.gain_epoch = loss, epoch
+        return self.patience is not None and epoch - self.gain_epoch >= self.patience
+
+
+def stop_info(ran: int, early: bool, patience: int | None, n_val: int) -> dict:
+    """How a training ended: {"epoch": the last epoch run, "early": stopped before
+    `epochs`, "reason": one line for logs and summaries}."""
+    if early:
+        reason = f"stopped at epoch {ran}: no val-loss gain for {patience} epochs"
+    else:
+        reason = f"ran all {ran} epochs"
+        if patience is not None and not n_val:
+            reason += f" (patience {patience} unused: no validation split)"
+    return {"epoch": int(ran), "early": bool(early), "reason": reason}

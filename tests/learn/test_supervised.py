@@ -7,6 +7,7 @@ import torch
 from navtuner_cli import params as P
 from navtuner_cli.errors import NavTunerError
 from navtuner_cli.learn.supervised import (
+    EarlyStop,
     labels_to_targets,
     train_supervised,
     validation_split,
@@ -161,3 +162,103 @@ def test_keeps_the_epoch_with_the_lowest_validation_loss():
         out = model.net(torch.from_numpy(X[val_idx]))
     loss = torch.stack([torch.nn.functional.cross_entropy(o, t[:, j]) for j, o in enumerate(out)]).mean()
     assert float(loss) == pytest.approx(min(val), rel=1e-5)
+
+
+# --- early stopping ---------------------------------------------------------------------
+
+
+def _stops(losses, patience, min_delta=0.0):
+    """The epoch EarlyStop ends a crafted validation-loss sequence at (None: never)."""
+    rule = EarlyStop(patience, min_delta)
+    for epoch, loss in enumerate(losses, start=1):
+        if rule.step(epoch, loss):
+            return epoch
+    return None
+
+
+def test_early_stop_ends_patience_epochs_after_the_last_gain():
+    # best at epoch 3; epochs 4-6 are no gain (equal is not lower): stop at 3 + 3
+    losses = [1.0, 0.8, 0.5, 0.6, 0.5, 0.7, 0.9, 0.4]
+    assert _stops(losses, patience=3) == 6
+    assert _stops(losses, patience=1) == 4
+    assert _stops(losses, patience=5) is None  # epoch 8 gains before 3 + 5
+
+
+def test_early_stop_never_stops_while_improving_and_none_never_stops():
+    falling = [1.0 / k for k in range(1, 50)]
+    assert _stops(falling, patience=1) is None
+    assert _stops([1.0, 2.0, 3.0, 4.0] * 10, patience=None) is None
+
+
+def test_early_stop_min_delta_needs_a_big_enough_gain():
+    # 0.5 -> 0.49 is a gain of 0.01 < 0.05: not one, so epoch 2 stays the last gain
+    losses = [1.0, 0.5, 0.49, 0.48, 0.47]
+    assert _stops(losses, patience=2) is None
+    assert _stops(losses, patience=2, min_delta=0.05) == 4
+
+
+def _val_disagrees():
+    """A separable problem whose held-out half has the opposite labels (the best values
+    of the mirrored rho): the better the net fits the training half, the worse its
+    validation loss, which rises every epoch after the first few."""
+    X, y = synthetic(n=240, seed=3)
+    kw = dict(epochs=30, lr=1e-3, batch_size=16, val_fraction=0.5, seed=5)
+    val, _ = validation_split(len(X), 0.5, np.random.default_rng(5))  # the split train uses
+    mirror = {BEST[r]: BEST[RHOS[-1 - i]] for i, r in enumerate(RHOS)}
+    y = y.copy()
+    y[val] = [mirror[tuple(v)] for v in y[val]]
+    return X, y, kw
+
+
+def test_training_stops_patience_epochs_after_the_best_and_keeps_the_best():
+    X, y, kw = _val_disagrees()
+    full, m_full = train_supervised(X, y, NAMES, "mlp", "classifier", **kw)
+    rows = []
+    model, m = train_supervised(X, y, NAMES, "mlp", "classifier", patience=4, log=rows.append,
+                                **kw)  # fmt: skip
+    best = m_full["best_epoch"]
+    assert best + 4 < 30  # the crafted problem peaks early: there is something to stop
+    # Same seed, same epochs up to the stop: the same best epoch, and training ends
+    # exactly `patience` epochs after it.
+    assert m["best_epoch"] == best
+    assert len(m["history"]) == len(rows) == best + 4
+    assert m["stop"] == {
+        "epoch": best + 4, "early": True,
+        "reason": f"stopped at epoch {best + 4}: no val-loss gain for 4 epochs",
+    }  # fmt: skip
+    assert model.meta["stop"] == m["stop"] and model.meta["epochs"] == best + 4
+    val = [h["losses/val"] for h in m["history"]]
+    assert val == [h["losses/val"] for h in m_full["history"][: best + 4]]
+    assert all(v >= val[best - 1] for v in val[best:])  # no gain after the best
+    # The kept weights are the best epoch's, the same as the full run's.
+    for a, b in zip(model.net.state_dict().values(), full.net.state_dict().values(), strict=True):
+        assert torch.equal(a, b)
+
+
+def test_null_patience_runs_every_epoch():
+    X, y, kw = _val_disagrees()
+    _, m = train_supervised(X, y, NAMES, "mlp", "classifier", **{**kw, "epochs": 12})
+    assert len(m["history"]) == 12
+    assert m["stop"] == {"epoch": 12, "early": False, "reason": "ran all 12 epochs"}
+
+
+def test_patience_without_a_validation_split_runs_every_epoch_and_says_so():
+    X, y, kw = _val_disagrees()
+    _, m = train_supervised(X, y, NAMES, "mlp", "classifier", patience=1,
+                            **{**kw, "epochs": 6, "val_fraction": 0.0})  # fmt: skip
+    assert len(m["history"]) == 6 and m["best_epoch"] == 6
+    assert m["stop"]["reason"] == "ran all 6 epochs (patience 1 unused: no validation split)"
+
+
+def test_patience_larger_than_the_epochs_left_is_no_early_stop():
+    X, y, kw = _val_disagrees()
+    _, m = train_supervised(X, y, NAMES, "mlp", "classifier", patience=3,
+                            **{**kw, "epochs": 3, "lr": 10.0})  # fmt: skip
+    assert len(m["history"]) == 3 and m["stop"]["early"] is False
+
+
+@pytest.mark.parametrize("patience", [0, -1, 2.5, True])
+def test_bad_patience_is_refused(patience):
+    X, y, kw = _val_disagrees()
+    with pytest.raises(NavTunerError, match="patience must be an integer >= 1"):
+        train_supervised(X, y, NAMES, "mlp", "classifier", patience=patience, **kw)
