@@ -12,16 +12,21 @@ Output, per tuner preset, under the collect run (where the tuner lookup
 runs/**/models/<tuner.name>/model.pt finds it):
 
     <run>/models/<tuner.name>/model.pt        checkpoint (policy.checkpoint)
-    <run>/models/<tuner.name>/train_log.csv   epoch, train_loss, val_loss, val_acc_<param>...
+    <run>/models/<tuner.name>/train_log.csv   epoch, train_loss, val_loss, val_acc_<param>...,
+                                              stop (empty but on the last row: how
+                                              training ended, e.g. "stopped at epoch 23:
+                                              no val-loss gain for 10 epochs")
 
 Both appear together when training ends; a refused input writes nothing.
+`tuner.supervised.patience` (null: off) stops training early; the kept model is the
+epoch of lowest validation loss either way.
 """
 
 from __future__ import annotations
 
 import csv
 import time
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
 from navtuner_cli import atomic
@@ -29,6 +34,7 @@ from navtuner_cli.errors import NavTunerError
 from navtuner_cli.progress import progress_bar
 from navtuner_cli.runfolder import MODELS_DIR
 from navtuner_cli.runfolder import TRAIN_LOG_FILE as LOG_FILE
+from navtuner_cli.spec import without_added_defaults
 from navtuner_cli.vocab import SUPERVISED_KINDS, SUPERVISED_PRESETS
 
 
@@ -124,7 +130,7 @@ def plan_training(
     return jobs
 
 
-def _csv_row(row: dict, names) -> dict:
+def _csv_row(row: dict, names, stop: str = "") -> dict:
     out = {
         "epoch": row["epoch"],
         "train_loss": row.get("losses/train"),
@@ -132,11 +138,29 @@ def _csv_row(row: dict, names) -> dict:
     }
     for n in names:
         out[f"val_acc_{n}"] = row.get(f"val/accuracy/{n}", "")
+    out["stop"] = stop
     return out
+
+
+@dataclass
+class TrainResult:
+    """What one training did: its summary line, the epochs it ran and the one it kept."""
+
+    line: str
+    epochs_run: int
+    epochs: int  # tuner.supervised.epochs, the most it could run
+    best_epoch: int
+    stop: dict  # learn.supervised.stop_info
 
 
 def train_job(job: TrainJob, quiet: bool = False) -> str:
     """Train one tuner, save model.pt and train_log.csv; return the summary line."""
+    return run_job(job, quiet=quiet).line
+
+
+def run_job(job: TrainJob, quiet: bool = False) -> TrainResult:
+    """`train_job` with what the training did (the study measures its rate from the
+    epochs it ran)."""
     from navtuner_cli import params as P
     from navtuner_cli.learn.dataset import training_arrays
     from navtuner_cli.learn.supervised import train_supervised
@@ -149,17 +173,21 @@ def train_job(job: TrainJob, quiet: bool = False) -> str:
     made = [d for d in (job.out_dir.parent, job.out_dir) if not d.exists()]
     job.out_dir.mkdir(parents=True, exist_ok=True)
     log_path = job.out_dir / LOG_FILE
-    fields = ["epoch", "train_loss", "val_loss", *[f"val_acc_{n}" for n in job.names]]
+    fields = ["epoch", "train_loss", "val_loss", *[f"val_acc_{n}" for n in job.names], "stop"]
+    patience = None if sup.patience is None else int(sup.patience)
     progress, task = _progress(job.name, int(sup.epochs), quiet)
     try:
         # the log appears, whole, only with the model
         with atomic.atomic_write(log_path, newline="") as fh:
             writer = csv.DictWriter(fh, fieldnames=fields)
             writer.writeheader()
+            held: list[dict] = []  # the newest row, written when the next one comes or
+            # with the stop reason once training ends (only then is it known to be last)
 
             def log(row: dict) -> None:
-                writer.writerow(_csv_row(row, job.names))
-                fh.flush()
+                if held:
+                    writer.writerow(_csv_row(held.pop(), job.names))
+                held.append(row)
                 if progress is not None:
                     val = row.get("losses/val")
                     progress.update(
@@ -189,7 +217,12 @@ def train_job(job: TrainJob, quiet: bool = False) -> str:
                 momentum=float(sup.momentum),
                 weight_decay=float(sup.weight_decay),
                 groups=job.data.episode,
+                patience=patience,
+                min_delta=float(sup.min_delta),
             )
+            stop = metrics["stop"]
+            if held:
+                writer.writerow(_csv_row(held.pop(), job.names, stop["reason"]))
             model_path = model.save(
                 job.out_dir / "model.pt",
                 space=spec.space,
@@ -199,7 +232,10 @@ def train_job(job: TrainJob, quiet: bool = False) -> str:
                 best_values=str(job.best_values.resolve()),
                 n_samples=len(job.data),
                 seed=job.seed,
-                config_hash=checkpoint.config_hash(spec),
+                config_hash=checkpoint.config_hash(without_added_defaults(asdict(spec))),
+                best_epoch=metrics["best_epoch"],
+                epochs_run=len(metrics["history"]),
+                stop=stop,
             )
     finally:
         if progress is not None:
@@ -208,17 +244,24 @@ def train_job(job: TrainJob, quiet: bool = False) -> str:
             if d.is_dir() and not any(d.iterdir()):
                 d.rmdir()
     final = metrics["final"]
+    kept = "lowest val loss" if metrics["n_val"] else "the last: no validation split"
     parts = [
         f"{job.name}: {spec.kind} {spec.arch} on {spec.observation}, {metrics['n_train']} train /"
-        f" {metrics['n_val']} val samples, {len(metrics['history'])} epochs, kept epoch"
-        f" {metrics['best_epoch']} (lowest val loss);"
+        f" {metrics['n_val']} val samples, {stop['reason']}, kept epoch"
+        f" {metrics['best_epoch']} ({kept});"
         f" train loss {final.get('losses/train', float('nan')):.4f}"
     ]
     if "losses/val" in final:
         acc = ", ".join(f"{P.SYMBOLS[n]} {final[f'val/accuracy/{n}']:.0%}" for n in job.names)
         parts.append(f"val loss {final['losses/val']:.4f}, val accuracy {acc}")
     parts.append(f"-> {model_path} [{time.perf_counter() - t0:.1f} s]")
-    return "; ".join(parts[:-1]) + " " + parts[-1]
+    return TrainResult(
+        line="; ".join(parts[:-1]) + " " + parts[-1],
+        epochs_run=len(metrics["history"]),
+        epochs=int(sup.epochs),
+        best_epoch=int(metrics["best_epoch"]),
+        stop=stop,
+    )
 
 
 def _progress(name: str, epochs: int, quiet: bool):

@@ -83,7 +83,7 @@ def test_train_all_then_run_classifier_and_oracle(tiny, capsys):
         capsys,
     )
     assert code == 0, err
-    assert "classifier_mlp: classifier mlp on egocircle" in out and "4 epochs" in out
+    assert "classifier_mlp: classifier mlp on egocircle" in out and "ran all 4 epochs" in out
     with open(run / "models" / "classifier_mlp" / "train_log.csv") as fh:
         rows = list(csv.DictReader(fh))
     assert [int(r["epoch"]) for r in rows] == [1, 2, 3, 4]
@@ -93,7 +93,9 @@ def test_train_all_then_run_classifier_and_oracle(tiny, capsys):
         "val_loss",
         "val_acc_max_depth",
         "val_acc_planner_frequency",
+        "stop",
     ]
+    assert [r["stop"] for r in rows] == ["", "", "", "ran all 4 epochs"]
     assert all(0.0 <= float(r["val_acc_max_depth"]) <= 1.0 for r in rows)
     # Validation holds out whole collect episodes (seed 0: the config's default).
     from navtuner_cli.learn.supervised import validation_split
@@ -167,3 +169,36 @@ def test_missing_collect_output_exit_2(tmp_path, capsys):
     )
     assert code == 2 and "unreadable dataset" in err
     assert sorted(p.name for p in (tmp_path / "half").iterdir()) == ["dataset.npz"]
+
+
+def test_patience_stops_training_and_the_log_and_summary_say_where(tiny, capsys):
+    runs, _ = tiny
+    run = runs / "tiny"
+    # A learning rate far too large: the validation loss stops falling within a few epochs.
+    base = [f"paths.runs_dir={runs}", "collect.name=tiny", "tuner=classifier_mlp",
+            "tuner.supervised.epochs=40", "tuner.supervised.lr=0.5"]  # fmt: skip
+    code, out, err = _run(["train", "supervised", "-q", *base, "tuner.supervised.patience=2"],
+                          capsys)  # fmt: skip
+    assert code == 0, err
+    with open(run / "models" / "classifier_mlp" / "train_log.csv") as fh:
+        rows = list(csv.DictReader(fh))
+    n = len(rows)
+    val = [float(r["val_loss"]) for r in rows]
+    kept = int(np.argmin(val)) + 1
+    reason = f"stopped at epoch {n}: no val-loss gain for 2 epochs"
+    assert n < 40 and n == kept + 2
+    assert [r["stop"] for r in rows] == [""] * (n - 1) + [reason]
+    assert f"{reason}, kept epoch {kept} (lowest val loss)" in out
+    from navtuner_cli.policy import checkpoint
+
+    _, meta = checkpoint.load(run / "models" / "classifier_mlp" / "model.pt")
+    assert meta["stop"] == {"epoch": n, "early": True, "reason": reason}
+    assert (meta["best_epoch"], meta["epochs_run"]) == (kept, n)
+
+    # No validation split: nothing to watch, every epoch runs, and the summary says so.
+    code, out, err = _run(["train", "supervised", "-q", *base, "tuner.supervised.epochs=3",
+                           "tuner.supervised.patience=1", "tuner.supervised.val_fraction=0"],
+                          capsys)  # fmt: skip
+    assert code == 0, err
+    assert "ran all 3 epochs (patience 1 unused: no validation split)" in out
+    assert "kept epoch 3 (the last: no validation split)" in out

@@ -127,14 +127,17 @@ def _run_collect(study: Study, unit: Unit, quiet: bool, command: str):
 
 
 def _run_supervised(study: Study, unit: Unit, quiet: bool, command: str):
-    from navtuner_cli.pipelines.supervised_training import plan_training, train_job
+    from navtuner_cli.pipelines.supervised_training import plan_training, run_job
 
     t0 = time.perf_counter()
     (job,) = plan_training(study.stage_overrides(unit))
-    line = train_job(job, quiet=quiet)
+    res = run_job(job, quiet=quiet)
     wall = time.perf_counter() - t0
     c = unit.costs[0]
-    return line, [_measure(c.key, c.amount, wall)]
+    # The rate is per epoch run: a training stopped early ran fewer than the planned
+    # (and projected) epochs, and its time says nothing about the ones it skipped.
+    amount = c.amount * res.epochs_run / res.epochs
+    return res.line, [_measure(c.key, amount, wall)]
 
 
 def _run_dqn(study: Study, unit: Unit, quiet: bool, command: str):
