@@ -4,7 +4,9 @@
 # so no evaluated problem is one a tuner was trained, collected or searched on.
 description: the paper's counts (3000 collect runs, 1000 / 4000 rollouts, >= 200 / 50 seeds per cell)
 collect: [collect=paper]  # 50 runs x 4 rho x (10 d_LA + 5 f_GP bins) = 3000 episodes of 600 s
-supervised: []  # the six presets at their defaults (60 epochs, best validation epoch kept)
+# the six presets at their defaults (at most 60 epochs, best validation epoch kept), stopped
+# 10 epochs after the last validation-loss gain (README: "Supervised tuners, early stopping")
+supervised: [tuner.supervised.patience=10]
 dqn:  # preset -> overrides; each is trained, then its greedy snapshots are evaluated
   dqn_2d_scratch: []  # 1000 rollouts
   dqn_2d_warm: []  # 1000 rollouts, the first 200 cloning the best values

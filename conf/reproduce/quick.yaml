@@ -3,7 +3,7 @@
 # as in paper.yaml.
 description: every stage at reduced counts (well under an hour on 2 cores)
 collect: [collect=paper, collect.runs=8]  # 8 runs x 4 rho x 15 bins = 480 episodes of 600 s
-supervised: [tuner.supervised.epochs=20]
+supervised: [tuner.supervised.epochs=20, tuner.supervised.patience=10]
 dqn:
   dqn_2d_scratch: [tuner.dqn.rollouts=100, tuner.dqn.eval_every=50, tuner.dqn.eval_episodes=20]
   dqn_2d_warm: [tuner.dqn.rollouts=100, tuner.dqn.warm_rollouts=30, tuner.dqn.eval_every=50,

@@ -87,6 +87,40 @@ def test_each_scale_is_smaller_than_the_next(plans):
     assert all(set(plans[x]["evaluation"]["tuners"]) == PAPER_TUNERS for x in R.SCALES)
 
 
+@pytest.mark.parametrize("scale", ["quick", "paper"])
+def test_early_stopping_reaches_the_training_not_the_evaluated_episodes(tmp_path, scale):
+    from navtuner_cli.config import compose, to_object
+
+    runs = tmp_path / "runs"
+    study = R.plan(scale, runs / scale, [f"paths.runs_dir={runs}"])
+    sup = [u for u in study.units if u.stage == "supervised"]
+    assert len(sup) == 6
+    for u in sup:
+        s = to_object(compose(study.stage_overrides(u))).tuner.supervised
+        assert s.patience == 10
+        # the projection keeps the upper bound: every epoch
+        assert u.costs[0].amount == s.epochs * study.units[0].episodes
+    # The evaluation composes the supervised tuners without the training overrides: their
+    # episodes keep the keys they had before early stopping existed.
+    for u in (u for u in study.units if u.stage == "evaluate"):
+        for preset in SUPERVISED_PRESETS:
+            cfg = compose([*study.stage_overrides(u), f"tuner={preset}"])
+            assert to_object(cfg).tuner.supervised.patience is None
+
+
+def test_a_supervised_unit_stopped_early_measures_its_rate_per_epoch_run(tmp_path, monkeypatch):
+    from navtuner_cli.pipelines import supervised_training as st
+
+    runs = tmp_path / "runs"
+    study = R.plan("quick", runs / "quick", [f"paths.runs_dir={runs}"])
+    unit = next(u for u in study.units if u.stage == "supervised")
+    monkeypatch.setattr(st, "plan_training", lambda ovs: ["job"])
+    monkeypatch.setattr(st, "run_job", lambda job, quiet: st.TrainResult(
+        "line", epochs_run=5, epochs=20, best_epoch=3, stop={}))  # fmt: skip
+    line, (m,) = study_run._run_supervised(study, unit, True, "cmd")
+    assert line == "line" and m["amount"] == pytest.approx(unit.costs[0].amount / 4)
+
+
 def test_extra_tuner_and_workers_reach_the_plan(tmp_path, capsys):
     code, _, err = _run(["reproduce", "--plan", "--tuner", "static", "--out", str(tmp_path / "s"),
                          f"paths.runs_dir={tmp_path / 'runs'}"], capsys)  # fmt: skip
