@@ -567,6 +567,7 @@ def _tuner_rules() -> dict[str, Rule]:
         "tuner.dqn.eval_every": Int(0),
         "tuner.dqn.eval_episodes": COUNT,
         "tuner.dqn.eval_seed_start": Int(0, 2**30 - 1),
+        "tuner.dqn.train_seed": Int(0, 2**30 - 1, null=True),
     }
 
 

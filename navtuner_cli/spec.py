@@ -162,6 +162,10 @@ class DQNSpec:
     eval_every: int = 100  # rollouts between greedy-policy snapshots (0: none)
     eval_episodes: int = 50  # held-out training-distribution episodes per snapshot
     eval_seed_start: int = 90000  # their seeds: eval_seed_start .. + eval_episodes - 1
+    # The training's seed (its rollouts' worlds, exploration, network initialisation);
+    # None: the episode seed `seed`. A preset such as dqn_7d_s1 names its own, so that
+    # the study trains one preset on several seeds. Added later: see ADDED_FIELDS.
+    train_seed: int | None = None
 
 
 @dataclass
@@ -245,6 +249,7 @@ class EpisodeSpec:
 ADDED_FIELDS: tuple[tuple[tuple[str, ...], str, Any], ...] = (
     (("tuner", "supervised"), "patience", None),
     (("tuner", "supervised"), "min_delta", 0.0),
+    (("tuner", "dqn"), "train_seed", None),
 )
 
 

@@ -2,7 +2,7 @@
 # Seeds: collection 0-49; greedy learning-curve episodes 90000-90049; DQN
 # training rollouts >= 2^30; evaluation from evaluation.seed_start (300000),
 # so no evaluated problem is one a tuner was trained, collected or searched on.
-description: the paper's counts (3000 collect runs, 1000 / 4000 rollouts, >= 200 / 50 seeds per cell)
+description: the paper's counts (3000 collect runs, 1000 / 4000 rollouts, the headline DQNs on 3 training seeds, >= 200 / 50 seeds per cell)
 collect: [collect=paper]  # 50 runs x 4 rho x (10 d_LA + 5 f_GP bins) = 3000 episodes of 600 s
 # the six presets at their defaults (at most 60 epochs, best validation epoch kept), stopped
 # 10 epochs after the last validation-loss gain (README: "Supervised tuners, early stopping")
@@ -12,14 +12,21 @@ dqn:  # preset -> overrides; each is trained, then its greedy snapshots are eval
   dqn_2d_warm: []  # 1000 rollouts, the first 200 cloning the best values
   dqn_7d: []  # 4000 rollouts
   dqn_2d_long: []  # 4000 rollouts: the 2D NavTuner of the paper's Fig. 8
+  # The headline DQNs on two more training seeds each (conf/tuner/<preset>_s<k>.yaml):
+  # a learned tuner's result is a distribution over its trainings.
+  dqn_7d_s1: []
+  dqn_7d_s2: []
+  dqn_2d_long_s1: []
+  dqn_2d_long_s2: []
 baselines:  # fixed settings derived from the study's own trainings, evaluated as tuners
-  modes: [dqn_7d]  # dqn_7d_mode: the setting dqn_7d's greedy policy holds longest
+  modes: [dqn_7d, dqn_7d_s1, dqn_7d_s2]  # <preset>_mode: the setting its greedy policy holds longest
 evaluation:
   overrides: [obstacles=test_types, episode.timeout=300]
   seed_start: 300000
   levels: [0.0, 0.25, 0.5, 0.75, 1.0]
   tuners: [fixed, oracle, classifier_linear, classifier_mlp, classifier_cnn, regressor_linear,
-           regressor_mlp, regressor_cnn, dqn_2d_scratch, dqn_2d_warm, dqn_7d, dqn_2d_long]
+           regressor_mlp, regressor_cnn, dqn_2d_scratch, dqn_2d_warm, dqn_7d, dqn_2d_long,
+           dqn_7d_s1, dqn_7d_s2, dqn_2d_long_s1, dqn_2d_long_s2]
   scenes:  # sweep name suffix -> world overrides and paired seeds per cell
     maze: {overrides: [world=maze, world.layout=0], seeds: 200}
     maze_layout1: {overrides: [world=maze, world.layout=1], seeds: 200}

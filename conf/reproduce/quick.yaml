@@ -8,16 +8,22 @@ dqn:
   dqn_2d_scratch: [tuner.dqn.rollouts=100, tuner.dqn.eval_every=50, tuner.dqn.eval_episodes=20]
   dqn_2d_warm: [tuner.dqn.rollouts=100, tuner.dqn.warm_rollouts=30, tuner.dqn.eval_every=50,
                 tuner.dqn.eval_episodes=20]
-  dqn_7d: [tuner.dqn.rollouts=200, tuner.dqn.eval_every=100, tuner.dqn.eval_episodes=20]
-  dqn_2d_long: [tuner.dqn.rollouts=200, tuner.dqn.eval_every=100, tuner.dqn.eval_episodes=20]
+  dqn_7d: &long [tuner.dqn.rollouts=200, tuner.dqn.eval_every=100, tuner.dqn.eval_episodes=20]
+  dqn_2d_long: *long
+  # The headline DQNs on two more training seeds each (conf/tuner/<preset>_s<k>.yaml).
+  dqn_7d_s1: *long
+  dqn_7d_s2: *long
+  dqn_2d_long_s1: *long
+  dqn_2d_long_s2: *long
 baselines:  # fixed settings derived from the study's own trainings, evaluated as tuners
-  modes: [dqn_7d]  # dqn_7d_mode: the setting dqn_7d's greedy policy holds longest
+  modes: [dqn_7d, dqn_7d_s1, dqn_7d_s2]  # <preset>_mode: the setting its greedy policy holds longest
 evaluation:
   overrides: [obstacles=test_types, episode.timeout=300]
   seed_start: 300000
   levels: [0.0, 0.25, 0.5, 0.75, 1.0]
   tuners: [fixed, oracle, classifier_linear, classifier_mlp, classifier_cnn, regressor_linear,
-           regressor_mlp, regressor_cnn, dqn_2d_scratch, dqn_2d_warm, dqn_7d, dqn_2d_long]
+           regressor_mlp, regressor_cnn, dqn_2d_scratch, dqn_2d_warm, dqn_7d, dqn_2d_long,
+           dqn_7d_s1, dqn_7d_s2, dqn_2d_long_s1, dqn_2d_long_s2]
   scenes:
     maze: {overrides: [world=maze, world.layout=0], seeds: 8}
     maze_layout1: {overrides: [world=maze, world.layout=1], seeds: 8}

@@ -11,14 +11,19 @@ dqn:
                 tuner.dqn.learning_starts=8]
   dqn_7d: *tiny
   dqn_2d_long: *tiny
+  dqn_7d_s1: *tiny
+  dqn_7d_s2: *tiny
+  dqn_2d_long_s1: *tiny
+  dqn_2d_long_s2: *tiny
 baselines:  # fixed settings derived from the study's own trainings, evaluated as tuners
-  modes: [dqn_7d]  # dqn_7d_mode: the setting dqn_7d's greedy policy holds longest
+  modes: [dqn_7d, dqn_7d_s1, dqn_7d_s2]  # <preset>_mode: the setting its greedy policy holds longest
 evaluation:
   overrides: [obstacles=test_types, episode.timeout=40]
   seed_start: 300000
   levels: [0.0, 1.0]
   tuners: [fixed, oracle, classifier_linear, classifier_mlp, classifier_cnn, regressor_linear,
-           regressor_mlp, regressor_cnn, dqn_2d_scratch, dqn_2d_warm, dqn_7d, dqn_2d_long]
+           regressor_mlp, regressor_cnn, dqn_2d_scratch, dqn_2d_warm, dqn_7d, dqn_2d_long,
+           dqn_7d_s1, dqn_7d_s2, dqn_2d_long_s1, dqn_2d_long_s2]
   scenes:
     maze: {overrides: [world=maze, world.layout=0], seeds: 1}
     maze_layout1: {overrides: [world=maze, world.layout=1], seeds: 1}

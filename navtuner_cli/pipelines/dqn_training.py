@@ -57,6 +57,7 @@ finished training can be extended, or resumed with another actor count.
 from __future__ import annotations
 
 import csv
+import dataclasses
 import math
 import os
 import time
@@ -139,6 +140,8 @@ def prepare(overrides=(), name: str | None = None, note=None) -> TrainSetup:
     if not d.eval_seed_start < TRAIN_SEED_BASE - d.eval_episodes:
         raise NavTunerError(f"tuner.dqn.eval_seed_start={d.eval_seed_start} is out of range")
     spec = training_episode(spec, record_trace=False)
+    if d.train_seed is not None:  # the preset's own training seed wins over `seed`
+        spec = dataclasses.replace(spec, seed=int(d.train_seed))
     name = check_sweep_name(name or f"train_{tuner.name}")
     runs = runs_dir(cfg)
     table = None

@@ -25,7 +25,8 @@ PAPER_TUNERS = {
     "fixed", "oracle", "classifier_linear", "classifier_mlp", "classifier_cnn",
     "regressor_linear", "regressor_mlp", "regressor_cnn",
     "dqn_2d_scratch", "dqn_2d_warm", "dqn_7d", "dqn_2d_long",
-    "dqn_7d_mode",  # derived by the study's baselines stage from its dqn_7d
+    "dqn_7d_s1", "dqn_7d_s2", "dqn_2d_long_s1", "dqn_2d_long_s2",  # more training seeds
+    "dqn_7d_mode", "dqn_7d_s1_mode", "dqn_7d_s2_mode",  # derived by the baselines stage
 }  # fmt: skip
 
 
@@ -64,10 +65,11 @@ def test_paper_plan_has_the_papers_counts(plans):
     assert set(p) >= {"scale", "stages", "evaluation", "projected_s", "projected_s_per_workers"}
     stages = {s["name"]: s for s in p["stages"]}
     assert list(stages) == ["collect", "supervised", "dqn", "baselines", "evaluate", "report"]
-    assert stages["baselines"]["units"] == 1  # dqn_7d_mode, derived from the study's dqn_7d
+    assert stages["baselines"]["units"] == 3  # the mode of each dqn_7d training
     assert stages["collect"]["episodes"] == 3000
     assert stages["supervised"]["units"] == 6
-    assert stages["dqn"]["rollouts"] == 1000 + 1000 + 4000 + 4000
+    # The headline DQNs (7D, and the 2D at the 7D's budget) on three training seeds each.
+    assert stages["dqn"]["rollouts"] == 1000 + 1000 + 3 * 4000 + 3 * 4000
     ev = p["evaluation"]
     assert set(ev["tuners"]) == PAPER_TUNERS
     assert ev["levels"] == [0.0, 0.25, 0.5, 0.75, 1.0]

@@ -25,7 +25,7 @@ def test_the_plan_derives_dqn_7d_mode_after_the_trainings_and_evaluates_it(smoke
     names = [u.name for u in smoke.units]
     assert names.index("baselines/dqn_7d_mode") > names.index("dqn/dqn_7d")
     assert names.index("baselines/dqn_7d_mode") < names.index("evaluate/maze")
-    assert smoke.evaluation["tuners"][-1] == "dqn_7d_mode"
+    assert smoke.evaluation["tuners"][-3:] == ["dqn_7d_mode", "dqn_7d_s1_mode", "dqn_7d_s2_mode"]
     ev = next(u for u in smoke.units if u.name == "evaluate/maze")
     # Before the stage has written its presets the evaluation has no extra config folder.
     assert not any(o.startswith("hydra.searchpath") for o in smoke.stage_overrides(ev))
@@ -64,3 +64,26 @@ def test_the_stage_writes_the_preset_the_evaluation_then_composes(smoke):
     spec = load_spec([o for o in ovs if o.startswith("hydra.")] + ["tuner=dqn_7d_mode"])
     assert spec.tuner.kind == "fixed" and spec.tuner.name == "dqn_7d_mode"
     assert {n: spec.tuner.params[n] for n in P.NAMES} == HELD
+
+
+def test_a_seed_variant_preset_trains_on_its_own_seed_under_its_own_name(tmp_path):
+    from navtuner_cli.pipelines.dqn_training import prepare
+
+    runs = f"paths.runs_dir={tmp_path}"
+    base, s1 = prepare(["tuner=dqn_7d", runs]), prepare(["tuner=dqn_7d_s1", runs])
+    assert (base.spec.seed, s1.spec.seed) == (0, 1)
+    assert s1.out_dir == tmp_path / "train_dqn_7d_s1" / "models" / "dqn_7d_s1"
+    # The preset's training seed wins over `seed`; otherwise `seed` is the training's.
+    assert prepare(["tuner=dqn_7d_s1", "seed=5", runs]).spec.seed == 1
+    assert prepare(["tuner=dqn_7d", "seed=5", runs]).spec.seed == 5
+    assert base.spec.tuner.dqn.rollouts == s1.spec.tuner.dqn.rollouts == 4000
+
+
+def test_train_seed_absent_leaves_every_key_as_it_was():
+    from navtuner_cli.config import load_spec
+    from navtuner_cli.spec import without_added_defaults
+
+    spec = load_spec(["tuner=dqn_7d"])
+    assert spec.tuner.dqn.train_seed is None
+    assert "train_seed" not in without_added_defaults(spec.to_dict())["tuner"]["dqn"]
+    assert load_spec(["tuner=dqn_7d_s1"]).key() != spec.key()
