@@ -114,3 +114,29 @@ def ship(
         folder=folder,
     )
     return entry, src
+
+
+def best_training(run_dir: Path | str, presets: Sequence[str]) -> tuple[str, list[dict]]:
+    """Which of several trainings of one tuner ships, by a rule fixed before any
+    evaluation: the highest greedy success rate of the final snapshot on the held-out
+    greedy episodes (tuner.dqn.eval_seed_start onwards, 90000-90049 by default: seeds no
+    evaluation uses), ties by its SPL, then by the order of `presets`. Returns the
+    chosen preset and, per preset, the row it was judged by (eval_log.csv's last)."""
+    import csv
+
+    from navtuner_cli.runfolder import EVAL_LOG, MODELS_DIR
+
+    rows = []
+    for i, preset in enumerate(presets):
+        log = Path(run_dir) / f"train_{preset}" / MODELS_DIR / preset / EVAL_LOG
+        if not log.is_file():
+            raise NavTunerError(f"no greedy learning curve for {preset}: {log} is missing")
+        with open(log, newline="") as fh:
+            judged = [r for r in csv.DictReader(fh) if r.get("sr")]
+        if not judged:
+            raise NavTunerError(f"{log} holds no evaluated snapshot")
+        last = max(judged, key=lambda r: int(r["rollout"]))
+        rows.append({"preset": preset, "rollout": int(last["rollout"]), "episodes": int(last["episodes"]),
+                     "sr": float(last["sr"]), "spl": float(last["spl"]), "order": i})  # fmt: skip
+    best = max(rows, key=lambda r: (r["sr"], r["spl"], -r["order"]))
+    return best["preset"], rows

@@ -87,3 +87,27 @@ def test_train_seed_absent_leaves_every_key_as_it_was():
     assert spec.tuner.dqn.train_seed is None
     assert "train_seed" not in without_added_defaults(spec.to_dict())["tuner"]["dqn"]
     assert load_spec(["tuner=dqn_7d_s1"]).key() != spec.key()
+
+
+def _curve(root, preset, rows):
+    d = root / f"train_{preset}" / "models" / preset
+    d.mkdir(parents=True)
+    lines = ["rollout,episodes,successes,sr,sr_lo,sr_hi,spl"]
+    lines += [f"{r},50,{round(sr * 50)},{sr:.4f},0,1,{spl}" for r, sr, spl in rows]
+    (d / "eval_log.csv").write_text("\n".join(lines) + "\n")
+
+
+def test_the_training_that_ships_is_the_best_final_greedy_snapshot(tmp_path):
+    from navtuner_cli.pipelines.shipping import best_training
+
+    _curve(tmp_path, "dqn_7d", [(0, 0.4, 0.3), (4000, 0.56, 0.5)])
+    _curve(tmp_path, "dqn_7d_s1", [(0, 0.4, 0.3), (2000, 0.90, 0.8), (4000, 0.60, 0.4)])  # peak earlier
+    _curve(tmp_path, "dqn_7d_s2", [(4000, 0.60, 0.45)])
+    chosen, rows = best_training(tmp_path, ["dqn_7d", "dqn_7d_s1", "dqn_7d_s2"])
+    assert chosen == "dqn_7d_s2"  # ties on the final SR go to the higher SPL, not the peak
+    assert [r["rollout"] for r in rows] == [4000, 4000, 4000]
+    _curve(tmp_path, "a", [(10, 0.5, 0.5)])
+    _curve(tmp_path, "b", [(10, 0.5, 0.5)])
+    assert best_training(tmp_path, ["a", "b"])[0] == "a"  # then the order given
+    with pytest.raises(NavTunerError, match="no greedy learning curve for c"):
+        best_training(tmp_path, ["a", "c"])
