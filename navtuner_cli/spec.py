@@ -8,7 +8,6 @@ any worker process, and its hash identifies the episode in the run ledger.
 
 from __future__ import annotations
 
-import copy
 import dataclasses
 import hashlib
 import json
@@ -256,12 +255,18 @@ ADDED_FIELDS: tuple[tuple[tuple[str, ...], str, Any], ...] = (
 def without_added_defaults(data: dict) -> dict:
     """A copy of a spec's (or a composed config's) plain dict without the `ADDED_FIELDS`
     that hold their "absent" value; the input is left as it is."""
-    out = copy.deepcopy(data)
+    # Copies only the sections on the way to a dropped field (a key is made for every
+    # episode of a sweep's plan; a deep copy of the whole spec was a quarter of it).
+    out = dict(data)
     for path, name, absent in ADDED_FIELDS:
         section = out
         for part in path:
-            section = section.get(part) if isinstance(section, dict) else None
-        if not isinstance(section, dict) or name not in section:
+            child = section.get(part)
+            if not isinstance(child, dict):
+                section = None
+                break
+            section[part] = section = dict(child)
+        if section is None or name not in section:
             continue
         value = section[name]
         # 0 and 0.0 are one value; False is not (to Python `False == 0.0`)
