@@ -153,3 +153,8 @@ def _check_name(name: str) -> str:
 def planner_params(planner) -> Params:
     """The 7 tunable parameters configured in a planner spec (`spec.PlannerSpec`)."""
     return validate(Params(**{n: getattr(planner, n) for n in NAMES}))
+
+
+def params_text(values: dict) -> str:
+    """Parameter values as a reader sees them: "d_LA 4.5, f_GP 0.25, ..." (in order given)."""
+    return ", ".join(f"{SYMBOLS[k]} {v:g}" for k, v in values.items())

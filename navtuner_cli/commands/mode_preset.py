@@ -54,7 +54,7 @@ def mode_preset(
         f"{', '.join(map(str, preset.rollouts))} in {train_dir}"
     )
     for m in preset.modes[:top]:
-        values = ", ".join(f"{P.SYMBOLS[n]} {v:g}" for n, v in zip(P.NAMES, m.setting, strict=True))
+        values = P.params_text(dict(zip(P.NAMES, m.setting, strict=True)))
         typer.echo(f"  {100 * m.share:5.1f} % of the time, in {m.episodes} episodes: {values}")
     if out is not None:
         typer.echo(f"wrote {out}")

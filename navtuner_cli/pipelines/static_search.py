@@ -450,10 +450,6 @@ def _best(st):
     return max(done, key=lambda t: (t.value, -t.number))
 
 
-def _params_text(values: dict) -> str:
-    return ", ".join(f"{P.SYMBOLS[k]} {v:g}" for k, v in values.items())
-
-
 def _progress_line(study: Study, st, s: dict) -> str:
     import optuna
 
@@ -467,7 +463,7 @@ def _progress_line(study: Study, st, s: dict) -> str:
     return (
         f"{study.name}: {n}/{s['trials']} trials; best so far trial {best.number}: "
         f"SR {100 * best.user_attrs['sr']:.1f} %, SPL {best.user_attrs['spl']:.3f} "
-        f"({_params_text(values)})" + (f"; {failed} failed" if failed else "")
+        f"({P.params_text(values)})" + (f"; {failed} failed" if failed else "")
     )
 
 
@@ -547,7 +543,7 @@ def finish(plan: StaticPlan, ran: int, errors: int, wall: float, command: str) -
         entries.append(entry)
         lines.append(
             f"{study.name}: best of {len(trials)} trials (trial {best.number}): "
-            f"{_params_text(values)}: SR {100 * entry['objective']['sr']:.1f} %, "
+            f"{P.params_text(values)}: SR {100 * entry['objective']['sr']:.1f} %, "
             f"SPL {entry['objective']['spl']:.3f} on {entry['objective']['episodes']} episodes"
             + (
                 ""

@@ -191,7 +191,7 @@ def _run_baselines(study: Study, unit: Unit, quiet: bool, command: str, note=Non
     (study.conf_dir / "tuner").mkdir(parents=True, exist_ok=True)
     write(preset, study.conf_dir / "tuner" / f"{preset.name}.yaml")
     top = preset.modes[0]
-    values = ", ".join(f"{P.SYMBOLS[n]} {v:g}" for n, v in preset.params.items())
+    values = P.params_text(preset.params)
     line = (f"{preset.name}: {values} (held {100 * top.share:.1f} % of the time over "
             f"{preset.episodes} greedy episodes)")  # fmt: skip
     return line, [_measure(unit.costs[0].key, 1, time.perf_counter() - t0)]
