@@ -9,10 +9,9 @@ import pytest
 from typer.testing import CliRunner
 
 from navtuner_cli.cli import app
-from navtuner_cli.policy import shipped
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tuners"))
-from tuner_helpers import save_dqn  # noqa: E402
+from tuner_helpers import empty_shipped_folder, save_dqn  # noqa: E402
 
 runner = CliRunner()
 QUICK = ["seed=4", "episode.timeout=4"]
@@ -21,11 +20,7 @@ PROVENANCE = ["--trained-by", "navtuner reproduce --scale paper", "--commit", "c
 
 @pytest.fixture
 def folder(tmp_path, monkeypatch):
-    root = tmp_path / "shipped"
-    root.mkdir()
-    (root / "manifest.json").write_text('{"version": 1, "files": []}')
-    monkeypatch.setattr(shipped, "ROOT", root)
-    return root
+    return empty_shipped_folder(tmp_path, monkeypatch)
 
 
 def ship_dqn_7d(tmp_path, *extra):

@@ -7,7 +7,7 @@ import json
 import numpy as np
 import pytest
 import torch
-from tuner_helpers import context, observation, save_supervised
+from tuner_helpers import context, empty_shipped_folder, observation, save_supervised
 
 from navtuner_cli import params as P
 from navtuner_cli.errors import NavTunerError
@@ -22,12 +22,7 @@ PROVENANCE = dict(trained_by="navtuner reproduce --scale paper", seeds=[3], comm
 
 @pytest.fixture
 def folder(tmp_path, monkeypatch):
-    """An empty shipped folder in place of the package's."""
-    root = tmp_path / "shipped"
-    root.mkdir()
-    (root / "manifest.json").write_text('{"version": 1, "files": []}')
-    monkeypatch.setattr(shipped, "ROOT", root)
-    return root
+    return empty_shipped_folder(tmp_path, monkeypatch)
 
 
 def trained_dqn(path, space="7d", seed=0, study=None):

@@ -96,3 +96,14 @@ def save_dqn(path, arch="mlp", space="2d", observation="egocircle", n_obs=512, s
     )
     agent.save(path, space=space, observation=observation, include_buffer=False)
     return agent
+
+
+def empty_shipped_folder(tmp_path, monkeypatch):
+    """An empty shipped folder (navtuner_cli/shipped/) in place of the package's."""
+    from navtuner_cli.policy import shipped
+
+    folder = tmp_path / "shipped"
+    folder.mkdir()
+    (folder / "manifest.json").write_text('{"version": 1, "files": []}')
+    monkeypatch.setattr(shipped, "ROOT", folder)
+    return folder
