@@ -60,7 +60,7 @@ def test_the_stage_writes_the_preset_the_evaluation_then_composes(smoke):
     assert path.is_file() and measured[0]["key"] == "baselines"
     ev = next(u for u in smoke.units if u.name == "evaluate/maze")
     ovs = smoke.stage_overrides(ev)
-    assert f"hydra.searchpath=[file://{smoke.conf_dir}]" in ovs
+    assert f"hydra.searchpath=['file://{smoke.conf_dir}']" in ovs
     spec = load_spec([o for o in ovs if o.startswith("hydra.")] + ["tuner=dqn_7d_mode"])
     assert spec.tuner.kind == "fixed" and spec.tuner.name == "dqn_7d_mode"
     assert {n: spec.tuner.params[n] for n in P.NAMES} == HELD

@@ -71,7 +71,7 @@ class Study:
         ovs = [*self.overrides, *own, *unit.overrides]
         if unit.stage == "evaluate" and self.conf_dir.is_dir():
             # The presets the study derives itself (baselines) live in its own folder.
-            ovs.append(f"hydra.searchpath=[file://{self.conf_dir}]")
+            ovs.append(f"hydra.searchpath=['file://{self.conf_dir}']")  # quoted: any path
         return ovs
 
     @property
