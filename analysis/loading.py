@@ -19,6 +19,7 @@ import pandas as pd
 from navtuner_cli import params as P
 from navtuner_cli.errors import NavTunerError
 from navtuner_cli.experiment.ledger import LEDGER_NAME, Ledger, decode_record
+from navtuner_cli.runfolder import EPISODES_TABLE
 from navtuner_cli.worlds.difficulty import METRICS as DIFFICULTY_METRICS
 
 RESULT_COLUMNS = (
@@ -78,16 +79,51 @@ _NUMERIC = (
 
 
 def find_ledgers(run_dir: Path | str) -> list[Path]:
-    """Every ledger under `run_dir` (itself, or job folders at any depth), sorted."""
+    """Every ledger under `run_dir` (itself, or job folders at any depth), sorted; a
+    folder with no ledger but an episodes table (an archived study's) counts its table."""
     run_dir = Path(run_dir)
     if run_dir.is_file():
         return [run_dir]
     if not run_dir.is_dir():
         raise NavTunerError(f"no such run directory: {run_dir}")
-    found = sorted(run_dir.rglob(LEDGER_NAME))
+    found = list(run_dir.rglob(LEDGER_NAME))
+    held = {p.parent for p in found}
+    found += [p for p in run_dir.rglob(EPISODES_TABLE) if p.parent not in held]
     if not found:
-        raise NavTunerError(f"no {LEDGER_NAME} under {run_dir}")
-    return found
+        raise NavTunerError(f"no {LEDGER_NAME} (or {EPISODES_TABLE}) under {run_dir}")
+    return sorted(found)
+
+
+def write_table(folder: Path | str) -> Path:
+    """The ledger of `folder` (that folder's only, not its job folders') as the flat
+    episodes table `folder/episodes.csv.gz`: every standard column, no paths or traces."""
+    folder = Path(folder)
+    ledger = folder / LEDGER_NAME
+    if not ledger.is_file():
+        raise NavTunerError(f"no {LEDGER_NAME} in {folder}")
+    rows = [episode_row(r, folder.name) for r in _read_ledger(ledger)]
+    df = pd.DataFrame(rows).drop(columns="run")
+    from navtuner_cli import atomic
+
+    with atomic.atomic_path(folder / EPISODES_TABLE) as tmp:
+        df.to_csv(tmp, index=False, compression="gzip")
+    return folder / EPISODES_TABLE
+
+
+def _read_table(path: Path, run: str) -> list[dict]:
+    try:
+        df = pd.read_csv(path, compression="gzip", low_memory=False)
+    except Exception as exc:  # a damaged or truncated table
+        raise NavTunerError(f"unreadable episodes table {path}: {_first(exc)}") from None
+    if "key" not in df or "status" not in df:
+        raise NavTunerError(f"{path} is not an episodes table (no key or status column)")
+    df = df.astype(object).where(df.notna(), None)
+    return [{**r, "run": run} for r in df.to_dict("records")]
+
+
+def _first(exc: BaseException) -> str:
+    text = str(exc).strip()
+    return text.splitlines()[0] if text else type(exc).__name__
 
 
 def _run_name(ledger: Path, root: Path) -> str:
@@ -204,10 +240,13 @@ def load(run_dirs) -> pd.DataFrame:
     notes: list[str] = []
     for root in run_dirs:
         for path in find_ledgers(root):
+            run = _run_name(path, root)
+            if path.name == EPISODES_TABLE:
+                rows.extend(_read_table(path, run))
+                continue
             records = _read_ledger(path)
             if not records:
                 raise NavTunerError(f"empty ledger {path}: no episodes recorded")
-            run = _run_name(path, root)
             try:
                 rows.extend(episode_row(r, run) for r in records)
             except (KeyError, TypeError, AttributeError) as exc:

@@ -27,6 +27,9 @@ META_NAME = "meta.json"
 LOG_NAME = "sweep.log"
 HYDRA_DIR = ".hydra"
 LEDGER_NAME = "ledger.sqlite"
+# A ledger's episodes as flat rows (analysis.loading.episode_row), without paths or
+# parameter traces: what an archived study keeps of a ledger (pipelines.study.archive).
+EPISODES_TABLE = "episodes.csv.gz"
 
 # values files a tuner reads (navtuner_cli.policy)
 BEST_VALUES_FILE = "best_values.json"

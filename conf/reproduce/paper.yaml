@@ -18,7 +18,15 @@ dqn:  # preset -> overrides; each is trained, then its greedy snapshots are eval
   dqn_7d_s2: []
   dqn_2d_long_s1: []
   dqn_2d_long_s2: []
-baselines:  # fixed settings derived from the study's own trainings, evaluated as tuners
+baselines:  # fixed settings the study finds itself, evaluated as tuners
+  # static searches on the training distribution (training maze, non-uniform obstacles
+  # at full level, seeds 20000-20039, the evaluation's 300 s limit): optuna TPE, DV as
+  # the first trial; 7D: 150 trials, the first 30 random; 2D: 50 trials over its 50 pairs
+  static:
+    static_7d: [static.space=7d, static.trials=150, static.startup=30, static.seeds=40,
+                obstacles=nonuniform, world.layout=0, "static.levels=[1.0]", static.timeout=300]
+    static_2d: [static.space=2d, static.trials=50, static.startup=10, static.seeds=40,
+                obstacles=nonuniform, world.layout=0, "static.levels=[1.0]", static.timeout=300]
   modes: [dqn_7d, dqn_7d_s1, dqn_7d_s2]  # <preset>_mode: the setting its greedy policy holds longest
 evaluation:
   overrides: [obstacles=test_types, episode.timeout=300]

@@ -15,7 +15,13 @@ dqn:
   dqn_7d_s2: *long
   dqn_2d_long_s1: *long
   dqn_2d_long_s2: *long
-baselines:  # fixed settings derived from the study's own trainings, evaluated as tuners
+baselines:  # fixed settings the study finds itself, evaluated as tuners
+  # static searches on the training distribution (training maze, non-uniform, full level)
+  static:
+    static_7d: [static.space=7d, static.trials=24, static.startup=8, static.seeds=10,
+                obstacles=nonuniform, world.layout=0, "static.levels=[1.0]", static.timeout=300]
+    static_2d: [static.space=2d, static.trials=12, static.startup=4, static.seeds=10,
+                obstacles=nonuniform, world.layout=0, "static.levels=[1.0]", static.timeout=300]
   modes: [dqn_7d, dqn_7d_s1, dqn_7d_s2]  # <preset>_mode: the setting its greedy policy holds longest
 evaluation:
   overrides: [obstacles=test_types, episode.timeout=300]

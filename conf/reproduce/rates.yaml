@@ -4,12 +4,13 @@
 #   collect@T, greedy@T, evaluate:WORLD@T: worker-seconds per episode (time limit T s)
 #   dqn:SPACE@T: seconds per training rollout (2 actors and the learner)
 #   supervised:ARCH: seconds per (epoch x collection episode) of samples
+#   static@T: worker-seconds per static-search episode (time limit T s)
 #   baselines: seconds per derived preset (reading a training's greedy episodes)
 #   report: seconds per report
 # Measured on a 2-core machine, 2026-12-17: collect@600, dqn:2d@600,
 # dqn:7d@600 and greedy@600 by the paper scale's collect, dqn_2d_scratch and
 # dqn_7d units (`navtuner reproduce --scale paper --only
-# collect,dqn/dqn_2d_scratch,dqn/dqn_7d`, docs/results/paper/reproduce.json);
+# collect,dqn/dqn_2d_scratch,dqn/dqn_7d`, docs/results/history/paper-2026-12-17-three-units.json);
 # the rest by `navtuner reproduce --scale quick` (docs/results/quick/reproduce.json).
 # The smoke keys (@20, @30, @40) by --scale smoke on the same machine under
 # load, where pool start-up dominates (its first unit also compiled the
@@ -23,6 +24,8 @@ rates:
   dqn:7d@600: 0.465
   dqn:2d@30: 2.5
   dqn:7d@30: 2.5
+  static@300: 0.343  # not measured yet: evaluate:maze@300's rate (fixed settings, maze, 300 s)
+  static@20: 2.0  # not measured yet: as collect@20
   baselines: 1.0  # not measured yet: reading one training's greedy ledgers, about a second
   supervised:linear: 0.0007
   supervised:mlp: 0.00089

@@ -15,7 +15,12 @@ dqn:
   dqn_7d_s2: *tiny
   dqn_2d_long_s1: *tiny
   dqn_2d_long_s2: *tiny
-baselines:  # fixed settings derived from the study's own trainings, evaluated as tuners
+baselines:  # fixed settings the study finds itself, evaluated as tuners
+  static:  # static searches on the training distribution (tiny: 3 trials x 2 seeds)
+    static_7d: [static.space=7d, static.trials=3, static.startup=2, static.seeds=2, static.batch=3,
+                obstacles=nonuniform, world.layout=0, "static.levels=[1.0]", static.timeout=20]
+    static_2d: [static.space=2d, static.trials=3, static.startup=2, static.seeds=2, static.batch=3,
+                obstacles=nonuniform, world.layout=0, "static.levels=[1.0]", static.timeout=20]
   modes: [dqn_7d, dqn_7d_s1, dqn_7d_s2]  # <preset>_mode: the setting its greedy policy holds longest
 evaluation:
   overrides: [obstacles=test_types, episode.timeout=40]

@@ -102,10 +102,12 @@ def find_record(run_dir: Path, seed: int, where: dict[str, str]) -> dict:
     """The one finished episode of `run_dir` with this seed and axis values; a
     NavTunerError naming the choices when there is none or several."""
     from analysis.loading import find_ledgers
-    from navtuner_cli.experiment.ledger import Ledger
+    from navtuner_cli.experiment.ledger import LEDGER_NAME, Ledger
 
     found, seeds = [], set()
     for path in find_ledgers(run_dir):
+        if path.name != LEDGER_NAME:  # an archived table keeps no spec to replay
+            continue
         with Ledger(path, create=False) as ledger:
             for rec in ledger.records():
                 if rec["status"] != "done":

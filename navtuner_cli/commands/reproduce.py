@@ -68,6 +68,15 @@ def reproduce(
     workers: Annotated[
         str, typer.Option("--workers", help="Cluster sizes the plan projects, comma-separated.")
     ] = "4,8,16,32",
+    archive: Annotated[
+        Path | None,
+        typer.Option(
+            "--archive",
+            help="Keep each finished unit's small outputs here (reproduce.json, weights, "
+            "values files, episode tables, the report; no samples or replay buffers), and "
+            "fill a study folder not begun yet from it: a fresh checkout goes on from there.",
+        ),
+    ] = None,
     quiet: Annotated[
         bool, typer.Option("--quiet", "-q", help="No progress bars; one line per unit.")
     ] = False,
@@ -102,12 +111,14 @@ def reproduce(
     flags = [f"--scale={scale}", *([f"--out={out}"] if out is not None else [])]
     flags += [f"--tuner={t}" for t in tuners or []] + [("--quiet", quiet)]
     flags += [f"--only={','.join(picked)}"] if picked else []
+    flags += [f"--archive={archive}"] if archive is not None else []
     command = recorded_command("reproduce", flags, overrides or [])
     with resumable(
         f"finished units are recorded in {study.out / R.STATE_FILE}; `{{command}}` goes on "
         "from the unit that was running"
     ):
-        results = R.run(study, quiet=quiet, say=lambda s: typer.echo(s, err=True), command=command)
+        results = R.run(study, quiet=quiet, say=lambda s: typer.echo(s, err=True), command=command,
+                        archive=archive)
     ran = [r for r in results if not r.skipped]
     wall = sum(r.wall_s for r in ran)
     typer.echo(

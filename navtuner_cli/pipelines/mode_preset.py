@@ -39,21 +39,22 @@ class ModePreset:
         top = self.modes[0]
         snaps = (f"snapshot at {self.rollouts[0]} rollouts" if len(self.rollouts) == 1
                  else f"snapshots at {self.rollouts[0]}-{self.rollouts[-1]} rollouts")  # fmt: skip
-        lines = [
-            f"# {self.name}: the dominant setting of the greedy policy trained in",
-            f"# {self.source}: held {100 * top.share:.1f} % of the driven time over the",
-            f"# {self.episodes} held-out greedy episodes of its {snaps},",
-            "# held here for the whole episode by the fixed tuner.",
-            f"# Written by `navtuner mode-preset {self.source} --name {self.name}`.",
-            "defaults:",
-            "  - fixed",
-            "  - _self_",
-            "",
-            f"name: {self.name}",
-            "params:",
-        ]
-        lines += [f"  {n}: {v}" for n, v in self.params.items()]
-        return "\n".join(lines) + "\n"
+        return fixed_preset_text(self.name, [
+            f"{self.name}: the dominant setting of the greedy policy trained in",
+            f"{self.source}: held {100 * top.share:.1f} % of the driven time over the",
+            f"{self.episodes} held-out greedy episodes of its {snaps},",
+            "held here for the whole episode by the fixed tuner.",
+            f"Written by `navtuner mode-preset {self.source} --name {self.name}`.",
+        ], self.params)  # fmt: skip
+
+
+def fixed_preset_text(name: str, comment: list[str], params: dict) -> str:
+    """A fixed-tuner preset file: `comment` (where the values come from), then the
+    preset `name` holding `params` for the whole episode."""
+    lines = [f"# {c}" for c in comment]
+    lines += ["defaults:", "  - fixed", "  - _self_", "", f"name: {name}", "params:"]
+    lines += [f"  {n}: {v}" for n, v in params.items()]
+    return "\n".join(lines) + "\n"
 
 
 def greedy_snapshots(train_dir: Path) -> list[tuple[int, Path]]:

@@ -26,6 +26,7 @@ PAPER_TUNERS = {
     "regressor_linear", "regressor_mlp", "regressor_cnn",
     "dqn_2d_scratch", "dqn_2d_warm", "dqn_7d", "dqn_2d_long",
     "dqn_7d_s1", "dqn_7d_s2", "dqn_2d_long_s1", "dqn_2d_long_s2",  # more training seeds
+    "static_7d", "static_2d",  # the best settings of the baselines stage's static searches
     "dqn_7d_mode", "dqn_7d_s1_mode", "dqn_7d_s2_mode",  # derived by the baselines stage
 }  # fmt: skip
 
@@ -65,7 +66,9 @@ def test_paper_plan_has_the_papers_counts(plans):
     assert set(p) >= {"scale", "stages", "evaluation", "projected_s", "projected_s_per_workers"}
     stages = {s["name"]: s for s in p["stages"]}
     assert list(stages) == ["collect", "supervised", "dqn", "baselines", "evaluate", "report"]
-    assert stages["baselines"]["units"] == 3  # the mode of each dqn_7d training
+    # The static searches (7D, 2D) and the mode of each dqn_7d training.
+    assert stages["baselines"]["units"] == 5
+    assert stages["baselines"]["episodes"] == (150 + 50) * 40  # trials x seeds, at most
     assert stages["collect"]["episodes"] == 3000
     assert stages["supervised"]["units"] == 6
     # The headline DQNs (7D, and the 2D at the 7D's budget) on three training seeds each.
@@ -249,6 +252,11 @@ def _stand_ins(monkeypatch, calls, fail_at=None):
             if unit.name == fail_at:
                 raise KeyboardInterrupt
             calls.append(unit.name)
+            # What later units (and a rerun) look for: the samples and the report.
+            made = {"collect": f"{unit.info.get('name')}/dataset.npz", "report": "report/index.md"}
+            if stage in made:
+                (study.out / made[stage]).parent.mkdir(parents=True, exist_ok=True)
+                (study.out / made[stage]).write_text("")
             return f"ran {unit.name}", [study_run._measure(f"{stage}:x", 2, 1.0, 1)]
 
         return runner
@@ -407,12 +415,14 @@ def test_inside_the_study_only_its_own_models_are_used(tmp_path, monkeypatch):
 
 @pytest.mark.slow
 def test_smoke_scale_end_to_end(tmp_path, capsys):
-    out = tmp_path / "study"
-    code, text, err = _run(["reproduce", "--scale", "smoke", "--out", str(out), "-q"], capsys)
+    out, kept = tmp_path / "study", tmp_path / "archive"
+    argv = ["reproduce", "--scale", "smoke", "--out", str(out), "--archive", str(kept), "-q"]
+    code, text, err = _run(argv, capsys)
     assert code == 0, err
-    assert "17 units run, 0 done before" in text
+    n = len(R.plan("smoke", out).units)
+    assert n == 26 and f"{n} units run, 0 done before" in text
     state = json.loads((out / R.STATE_FILE).read_text())
-    assert len(state["units"]) == 17 and all(u["done"] for u in state["units"].values())
+    assert len(state["units"]) == n and all(u["done"] and u["commit"] for u in state["units"].values())
     col = out / "collect_smoke"
     assert (col / "dataset.npz").is_file() and (col / "best_values.json").is_file()
     for preset in SUPERVISED_PRESETS:
@@ -422,18 +432,30 @@ def test_smoke_scale_end_to_end(tmp_path, capsys):
         assert (d / "model.pt").is_file() and (d / "eval_log.csv").is_file()
     from navtuner_cli.experiment.ledger import Ledger
 
+    n_tuners = len(PAPER_TUNERS)
     for scene in ("maze", "maze_layout1", "campus", "sector", "office"):
         with Ledger(out / f"eval_{scene}", create=False) as ledger:
             recs = list(ledger.records())
-        assert len(recs) == 2 * 12 and all(r["status"] == "done" for r in recs)
+        assert len(recs) == 2 * n_tuners and all(r["status"] == "done" for r in recs)
         assert {r["spec"]["tuner"]["name"] for r in recs} == PAPER_TUNERS
         assert min(r["spec"]["seed"] for r in recs) >= 300000
     index = (out / "report" / "index.md").read_text()
     assert index.index("## Headline") < index.index("## Table I")
     for name in ("headline.csv", "table2_paired.csv", "paired_vs_dv.csv", "fig5_success_rate.png"):
         assert (out / "report" / name).is_file(), name
-    code, text, err = _run(["reproduce", "--scale", "smoke", "--out", str(out), "-q"], capsys)
-    assert code == 0 and "0 units run, 17 done before" in text
+    code, text, err = _run(argv, capsys)
+    assert code == 0 and f"0 units run, {n} done before" in text
+    # The archive alone: no samples, buffers or ledgers, and a fresh folder goes on from it.
+    assert not list(kept.rglob("dataset.npz")) and not list(kept.rglob("ledger.sqlite"))
+    assert not list(kept.rglob("train_state.pt")) and not list(kept.rglob("snapshots"))
+    assert (kept / "eval_maze" / "episodes.csv.gz").is_file() and (kept / "report" / "index.md").is_file()
+    fresh = tmp_path / "fresh"
+    code, text, err = _run([*argv[:4], str(fresh), *argv[5:]], capsys)
+    assert code == 0, err
+    assert f"1 units run, {n - 1} done before" in text  # the report, drawn from the tables
+    assert json.loads((fresh / R.STATE_FILE).read_text())["id"] == state["id"]
+    drawn = (fresh / "report" / "index.md").read_text()
+    assert "## Headline" in drawn and "no config.yaml" not in drawn
 
 
 def test_the_real_collect_stage_of_the_smoke_scale_end_to_end(tmp_path, capsys):

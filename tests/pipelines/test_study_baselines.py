@@ -111,3 +111,68 @@ def test_the_training_that_ships_is_the_best_final_greedy_snapshot(tmp_path):
     assert best_training(tmp_path, ["a", "b"])[0] == "a"  # then the order given
     with pytest.raises(NavTunerError, match="no greedy learning curve for c"):
         best_training(tmp_path, ["a", "c"])
+
+
+# ------------------------------------------------------------------ static searches
+
+
+def test_the_static_searches_are_units_whose_presets_the_evaluation_runs(smoke):
+    names = [u.name for u in smoke.units]
+    static = [u for u in smoke.units if u.info.get("kind") == "static"]
+    assert [u.name for u in static] == ["baselines/static_7d", "baselines/static_2d"]
+    assert all(names.index(u.name) < names.index("evaluate/maze") for u in static)
+    u7 = static[0]
+    assert u7.episodes == 3 * 2 * 1  # trials x seeds x levels: an upper bound
+    assert u7.costs[0].key == "static@20" and u7.costs[0].parallel
+    assert u7.info["seeds"] == [20000, 20001]
+    assert "static.name=static_7d" in u7.overrides and "obstacles=nonuniform" in u7.overrides
+    assert {"static_7d", "static_2d"} <= set(smoke.evaluation["tuners"])
+
+
+def _scale_with(monkeypatch, **baselines):
+    real = study_plans.load_yaml
+
+    def scale(path):
+        data = real(path)
+        data["baselines"] = baselines
+        return data
+
+    monkeypatch.setattr(study_plans, "load_yaml", scale)
+
+
+def test_a_static_search_on_evaluation_seeds_is_refused(tmp_path, monkeypatch):
+    _scale_with(monkeypatch, static={"s7": ["static.space=7d", "static.seed_start=300000"]})
+    with pytest.raises(NavTunerError, match="overlap the baselines/s7 search seeds 300000"):
+        R.plan("smoke", tmp_path / "s", [f"paths.runs_dir={tmp_path / 'runs'}"])
+
+
+@pytest.mark.parametrize("name", ["fixed", "dqn_7d"])
+def test_a_baseline_named_like_a_package_preset_is_refused(tmp_path, monkeypatch, name):
+    _scale_with(monkeypatch, static={name: ["static.space=2d"]})
+    with pytest.raises(NavTunerError, match=f"{name} is already a tuner preset"):
+        R.plan("smoke", tmp_path / "s", [f"paths.runs_dir={tmp_path / 'runs'}"])
+
+
+def test_a_bad_static_override_is_refused_before_any_unit(tmp_path, monkeypatch):
+    _scale_with(monkeypatch, static={"s7": ["static.space=9d"]})
+    with pytest.raises(NavTunerError, match="static.space"):
+        R.plan("smoke", tmp_path / "s", [f"paths.runs_dir={tmp_path / 'runs'}"])
+
+
+def test_the_static_unit_searches_and_writes_its_best_setting_as_a_fixed_preset(smoke):
+    from navtuner_cli.config import load_spec
+    from navtuner_cli.policy import static_best
+
+    unit = next(u for u in smoke.units if u.name == "baselines/static_2d")
+    line, measured = study_run._run_baselines(smoke, unit, True, "")
+    (entry,) = static_best.read(smoke.out / "static_2d" / "static_best.json")["entries"]
+    assert (entry["world"], entry["placement"], entry["fractions"]) == ("maze", "nonuniform", [1.0])
+    assert entry["seeds"] == [20000, 20001] and set(entry["params"]) == {"max_depth", "planner_frequency"}
+    assert line.startswith("static_2d: d_LA") and measured[0]["key"] == "static@20"
+    assert 0 < measured[0]["amount"] <= 6
+    text = (smoke.conf_dir / "tuner" / "static_2d.yaml").read_text()
+    assert "static search (optuna TPE" in text and "seeds 20000-20001" in text
+    ovs = [f"hydra.searchpath=['file://{smoke.conf_dir}']", "tuner=static_2d"]
+    spec = load_spec(ovs)
+    assert spec.tuner.kind == "fixed" and spec.tuner.name == "static_2d"
+    assert {n: spec.tuner.params[n] for n in entry["params"]} == entry["params"]

@@ -53,6 +53,7 @@ class _Planning:
     checked: set[str] = field(default_factory=set)
     inputs: dict[str, str] = field(default_factory=dict)  # path in the study -> source
     derived: list[str] = field(default_factory=list)  # presets the baselines stage writes
+    done: set[str] = field(default_factory=set)  # units the study folder records as done
 
     def tuner(self, ovs: list[str]):
         from navtuner_cli.config import compose, to_object
@@ -86,12 +87,13 @@ def plan(
     out = Path(os.path.abspath(os.path.expanduser(str(out))))
     state = check_folder(out, scale, overrides)  # before the slower composing below
     ctx = _Planning(overrides, base, f"{path.name}:")
+    ctx.done = {k for k, v in ((state or {}).get("units") or {}).items() if v.get("done")}
     collect, settings, collect_sel = _collect_unit(ctx, data)
     units = [collect]
     units += _supervised_units(ctx, data, collect_sel, settings, collect.episodes)
     dqn_units = _dqn_units(ctx, data)
     units += dqn_units
-    units += _baseline_units(ctx, data, dqn_units)
+    units += _baseline_units(ctx, data, dqn_units, out)
     evaluation, ev_units = _evaluation_units(ctx, data, extra_tuners)
     units += ev_units
     _check_seed_ranges(evaluation["seed_start"], max(evaluation["seeds"].values()), settings,
@@ -166,19 +168,23 @@ def _dqn_units(ctx: _Planning, data: dict) -> list[Unit]:
     return units
 
 
-def _baseline_units(ctx: _Planning, data: dict, dqn_units: list[Unit]) -> list[Unit]:
-    """Stage 3b: fixed settings derived from the study's own trainings, evaluated beside
-    the tuners: `modes` names DQN presets whose dominant setting (over the greedy
-    episodes of their last snapshot) becomes the fixed preset <preset>_mode."""
+def _baseline_units(ctx: _Planning, data: dict, dqn_units: list[Unit], out: Path) -> list[Unit]:
+    """Stage 3b: the fixed settings the study finds itself, evaluated beside the tuners.
+
+    - `static` maps preset names to `navtuner tune-static` overrides: a search on the
+      training distribution (training maze, non-uniform, static.seed_start onwards),
+      whose best setting becomes the fixed preset of that name;
+    - `modes` names DQN presets whose dominant setting (over the greedy episodes of
+      their last snapshot) becomes the fixed preset <preset>_mode."""
     where = ctx.where
     spec = data.get("baselines") or {}
     if not isinstance(spec, dict):
-        raise NavTunerError(f"{where} baselines must map modes to a list of DQN presets")
-    unknown = sorted(set(spec) - {"modes"})
+        raise NavTunerError(f"{where} baselines must map modes and static to their settings")
+    unknown = sorted(set(spec) - {"modes", "static"})
     if unknown:
-        raise NavTunerError(f"{where} baselines.{unknown[0]}: unknown; known: modes")
+        raise NavTunerError(f"{where} baselines.{unknown[0]}: unknown; known: modes, static")
+    units = _static_units(ctx, spec.get("static"), out)
     trained = {u.info["preset"]: u for u in dqn_units}
-    units = []
     for preset in _strs(spec.get("modes"), f"{where} baselines.modes"):
         if preset not in trained:
             raise NavTunerError(
@@ -191,9 +197,51 @@ def _baseline_units(ctx: _Planning, data: dict, dqn_units: list[Unit]) -> list[U
                 "(tuner.dqn.eval_every=0): its mode has no episodes to come from"
             )
         mode = f"{preset}_mode"
-        ctx.derived.append(mode)
+        _derive(ctx, mode, f"{where} baselines.modes")
         units.append(Unit("baselines", f"baselines/{mode}", [], costs=[Cost("baselines", 1, False)],
-                          info={"preset": preset, "mode": mode, "train": f"train_{preset}"}))  # fmt: skip
+                          info={"kind": "mode", "preset": preset, "mode": mode,
+                                "train": f"train_{preset}"}))  # fmt: skip
+    return units
+
+
+def _derive(ctx: _Planning, name: str, where: str) -> None:
+    """`name` is a preset the baselines stage writes: not one of the package's own."""
+    from navtuner_cli.config import check_name
+    from navtuner_cli.paths import conf_dir
+
+    check_name("preset name", name)
+    if (conf_dir() / "tuner" / f"{name}.yaml").is_file() or name in ctx.derived:
+        raise NavTunerError(f"{where}: {name} is already a tuner preset; name the baseline otherwise")
+    ctx.derived.append(name)
+
+
+def _static_units(ctx: _Planning, spec, out: Path) -> list[Unit]:
+    """The static searches: each a `tune-static` run into <study>/<name>/, costed at
+    its trials x seeds x levels episodes (an upper bound: a setting drawn twice costs
+    nothing the second time)."""
+    from navtuner_cli.config import compose
+    from navtuner_cli.pipelines.static_search import plan_static, static_settings
+
+    where = f"{ctx.where} baselines.static"
+    if spec is None:
+        return []
+    if not isinstance(spec, dict):
+        raise NavTunerError(f"{where} must map preset names to tune-static overrides")
+    units = []
+    for name, ovs in spec.items():
+        ovs = [*_strs(ovs, f"{where}.{name}"), f"static.name={name}"]
+        _derive(ctx, str(name), where)
+        unit_name = f"baselines/{name}"
+        cfg = compose([*ctx.overrides, *ovs])
+        s = static_settings(cfg)
+        if unit_name not in ctx.done:  # checked as it will run (into the study), writing nothing
+            plan_static([*ctx.overrides, f"paths.runs_dir={out}", *ovs], connect=False)
+        n_ep = int(s["trials"]) * len(s["seeds"]) * sum(len(f) for _, f in s["cells"])
+        timeout = s["timeout"] if s["timeout"] is not None else float(cfg.episode.timeout)
+        units.append(Unit("baselines", unit_name, ovs, episodes=n_ep,
+                          costs=[Cost(f"static@{timeout:g}", n_ep, True)],
+                          info={"kind": "static", "name": str(name), "space": s["space"],
+                                "trials": int(s["trials"]), "seeds": list(s["seeds"])}))  # fmt: skip
     return units
 
 
@@ -289,6 +337,8 @@ def _check_seed_ranges(start: int, n: int, collect: dict, units: list[Unit], bas
     for u in units:
         if u.stage == "dqn":
             used.append((f"{u.name} greedy evaluation", *u.info["greedy_seeds"]))
+        if u.info.get("kind") == "static":
+            used += [(f"{u.name} search", int(x), 1) for x in u.info["seeds"]]
     for what, lo, count in used:
         if lo < start + n and start < lo + count:
             raise NavTunerError(

@@ -8,11 +8,12 @@ import datetime as _dt
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
 
 from navtuner_cli import atomic
 from navtuner_cli.errors import NavTunerError
 from navtuner_cli.pipelines.study.rates import local_jobs
-from navtuner_cli.pipelines.study.state import check_resumable, write_state
+from navtuner_cli.pipelines.study.state import check_resumable, read_state, write_state
 from navtuner_cli.pipelines.study.units import STATE_VERSION, Study, Unit
 
 
@@ -30,9 +31,21 @@ def run(
     quiet: bool = False,
     say: Callable[[str], None] = print,
     command: str = "",
+    archive: Path | None = None,
 ) -> list[UnitResult]:
-    """Run every unit not yet recorded as done, in stage order; then the report."""
+    """Run every unit not yet recorded as done, in stage order; then the report.
+    With `archive`, a study folder not begun yet is first filled from it, and every
+    finished unit's small outputs are copied there (`pipelines.study.archive`)."""
+    from navtuner_cli.pipelines.shipping import head_commit
+    from navtuner_cli.pipelines.study import archive as kept
+
+    if archive is not None and read_state(study.out) is None:
+        copied = kept.restore(study.out, archive)
+        if copied:
+            say(f"{study.out}: {copied} files restored from the archive {archive}")
     state = check_resumable(study)
+    if state is not None and state.get("id"):
+        study.id = state["id"]  # planned before the restore: the archived study's id
     study.out.mkdir(parents=True, exist_ok=True)
     if state is None:
         state = {
@@ -49,14 +62,24 @@ def run(
         state["id"] = study.id
         write_state(study.out, state)
     _copy_inputs(study)
+    if archive is not None:  # units finished before the archive was named, or since it was written
+        have = (read_state(archive) or {}).get("units", {})
+        for unit in study.units:
+            if state["units"].get(unit.name, {}).get("done") and not have.get(unit.name, {}).get("done"):
+                kept.save(study, unit, archive)
     note = None if quiet else _once(say)
     results: list[UnitResult] = []
     ran_any = False
     n = len(study.units)
+    commit = head_commit()
     for i, unit in enumerate(study.units, start=1):
         head = f"[{i}/{n}] {unit.name}"
         done = state["units"].get(unit.name, {})
-        if done.get("done") and not (unit.stage == "report" and ran_any):
+        if done.get("done") and _inputs_gone(study, unit, state):
+            say(f"{head}: done before, but what a later unit reads from it is gone: run again")
+            done = {}
+        redraw = unit.stage == "report" and (ran_any or not (study.out / "report" / "index.md").is_file())
+        if done.get("done") and not redraw:
             say(f"{head}: done before ({done.get('wall_s', 0):.0f} s), skipped")
             results.append(UnitResult(unit.name, True, 0.0, "skipped"))
             continue
@@ -69,13 +92,28 @@ def run(
             "wall_s": round(wall, 2),
             "finished": _now(),
             "measured": measured,
+            "commit": commit,
         }
         state["updated"] = _now()
         write_state(study.out, state)
+        if archive is not None:
+            kept.save(study, unit, archive)
         ran_any = True
         say(f"{head}: {summary} [{wall:.0f} s]")
         results.append(UnitResult(unit.name, False, wall, summary))
     return results
+
+
+def _inputs_gone(study: Study, unit: Unit, state: dict) -> bool:
+    """A finished collection whose samples are gone (a study restored from its archive,
+    which keeps no samples) while a supervised training still needs them."""
+    from navtuner_cli.runfolder import DATASET_FILE
+
+    if unit.stage != "collect" or (study.out / unit.info["name"] / DATASET_FILE).is_file():
+        return False
+    units = state.get("units", {})
+    return any(u.stage == "supervised" and not units.get(u.name, {}).get("done")
+               for u in study.units)  # fmt: skip
 
 
 def _once(say: Callable[[str], None]) -> Callable[[str], None]:
@@ -110,6 +148,9 @@ def _describe(unit: Unit) -> str:
         return "training on the collection's samples"
     if unit.stage == "dqn":
         return f"{unit.rollouts} training rollouts, then {unit.episodes} greedy-evaluation episodes"
+    if unit.stage == "baselines" and unit.info["kind"] == "static":
+        return (f"static search, {unit.info['space']}: {unit.info['trials']} trials x "
+                f"{len(unit.info['seeds'])} seeds (at most {unit.episodes} episodes)")
     if unit.stage == "baselines":
         return f"the dominant setting of {unit.info['preset']}'s greedy policy as {unit.info['mode']}"
     if unit.stage == "evaluate":
@@ -183,6 +224,8 @@ def _run_dqn(study: Study, unit: Unit, quiet: bool, command: str, note=None):
 
 
 def _run_baselines(study: Study, unit: Unit, quiet: bool, command: str, note=None):
+    if unit.info["kind"] == "static":
+        return _run_static(study, unit, quiet, command)
     from navtuner_cli import params as P
     from navtuner_cli.pipelines.mode_preset import derive, write
 
@@ -195,6 +238,36 @@ def _run_baselines(study: Study, unit: Unit, quiet: bool, command: str, note=Non
     line = (f"{preset.name}: {values} (held {100 * top.share:.1f} % of the time over "
             f"{preset.episodes} greedy episodes)")  # fmt: skip
     return line, [_measure(unit.costs[0].key, 1, time.perf_counter() - t0)]
+
+
+def _run_static(study: Study, unit: Unit, quiet: bool, command: str):
+    """A static search on the training distribution, its best setting written as the
+    fixed preset <study>/conf/tuner/<name>.yaml (held everywhere the study evaluates)."""
+    from navtuner_cli import params as P
+    from navtuner_cli.pipelines.mode_preset import fixed_preset_text
+    from navtuner_cli.pipelines.static_search import run_static
+    from navtuner_cli.policy import static_best
+
+    t0 = time.perf_counter()
+    rep = run_static(study.stage_overrides(unit), retry_errors=True, quiet=quiet, command=command)
+    wall = time.perf_counter() - t0
+    _check_errors(rep.errors, unit, rep.root)
+    (entry,) = static_best.read(rep.best)["entries"]  # one cell: the training condition
+    name, info = unit.info["name"], unit.info
+    seeds = info["seeds"]
+    text = fixed_preset_text(name, [
+        f"{name}: the best fixed {info['space']} setting of a static search (optuna TPE,",
+        f"{info['trials']} trials, DV first) on the training distribution",
+        f"({static_best.condition_text(entry)}), seeds {seeds[0]}-{seeds[-1]}:",
+        f"SR {entry['objective'].get('sr', float('nan')):.3f} there, held here for the whole episode.",
+        f"Written by the study from {rep.best.relative_to(study.out)}.",
+    ], entry["params"])  # fmt: skip
+    (study.conf_dir / "tuner").mkdir(parents=True, exist_ok=True)
+    atomic.write_text(study.conf_dir / "tuner" / f"{name}.yaml", text)
+    line = (f"{name}: {P.params_text(entry['params'])} (SR {entry['objective'].get('sr', 0):.1%} "
+            f"on {len(seeds)} search seeds; {rep.ran} episodes run)")  # fmt: skip
+    measured = [_measure(unit.costs[0].key, rep.ran, wall, local_jobs(study))] if rep.ran else []
+    return line, measured
 
 
 def _run_evaluate(study: Study, unit: Unit, quiet: bool, command: str, note=None):

@@ -63,9 +63,10 @@ def select(study: Study, only: Sequence[str], state: dict | None = None) -> Stud
     done = {k for k, v in ((state or {}).get("units") or {}).items() if v.get("done")}
     keep = [u for u in study.units if u.name in wanted]
     for u in keep:
+        needs = () if u.info.get("kind") == "static" else NEEDS[u.stage]  # a search needs none
         missing = [
             v.name for v in study.units
-            if v.stage in NEEDS[u.stage] and v.name not in done and v.name not in wanted
+            if v.stage in needs and v.name not in done and v.name not in wanted
         ]  # fmt: skip
         if missing:
             raise NavTunerError(
