@@ -56,6 +56,15 @@ def ship(
         list[str] | None,
         typer.Option(help="KEY=VALUE held-out result (repeatable), e.g. --held-out sr=0.82."),
     ] = None,
+    best_of: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--best-of",
+            help="Another training of the same DQN tuner (repeatable), e.g. --best-of dqn_7d_s1 "
+            "--best-of dqn_7d_s2: the one shipped as --preset is the training with the best "
+            "final greedy snapshot (SR on the held-out training-distribution seeds, then SPL).",
+        ),
+    ] = None,
     check: Annotated[
         bool,
         typer.Option("--check", help="Only verify every shipped file against the manifest."),
@@ -79,6 +88,7 @@ def ship(
         seeds=seed or [],
         commit=commit,
         held_out=_held_out(held_out or []),
+        best_of=best_of or [],
     )
     typer.echo(
         f"shipped {src} as {entry.file()} ({entry.provenance()}; sha256 {entry.sha256[:12]})"

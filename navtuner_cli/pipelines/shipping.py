@@ -71,9 +71,12 @@ def ship(
     commit: str = "",
     held_out: dict | None = None,
     folder: Path | None = None,
+    best_of: Sequence[str] = (),
 ):
     """Copy the trained file of `preset` from `run_dir` into the shipped folder and
-    list it in the manifest; returns (manifest entry, source file)."""
+    list it in the manifest; returns (manifest entry, source file). With `best_of`
+    (other trainings of the same tuner, e.g. dqn_7d_s1 dqn_7d_s2 beside dqn_7d), the
+    training shipped as `preset` is the one `best_training` picks among them all."""
     import dataclasses
 
     from navtuner_cli.config import compose, to_object
@@ -84,6 +87,20 @@ def ship(
     if tuner.kind not in (*LEARNED_KINDS, "oracle", "static"):
         raise NavTunerError(f"tuner {preset} ({tuner.kind}) reads no file: nothing to ship")
     tuner = dataclasses.replace(tuner, model="", best_values="")
+    chosen, note = preset, ""
+    if best_of:
+        if tuner.kind != "dqn":
+            raise NavTunerError(f"--best-of picks among DQN trainings; {preset} is {tuner.kind}")
+        candidates = list(dict.fromkeys([preset, *best_of]))
+        chosen, rows = best_training(Path(run_dir).expanduser(), candidates)
+        first = rows[0]
+        note = (f" (training {chosen}, chosen among {', '.join(candidates)} by the final greedy "
+                f"snapshot's SR on its {first['episodes']} held-out training-distribution episodes, "
+                "ties by SPL)")  # fmt: skip
+        held_out = {**(held_out or {}),
+                    "greedy_sr_final": {r["preset"]: r["sr"] for r in rows}}  # fmt: skip
+        other = check_spec(to_object(compose([f"tuner={chosen}"])).tuner)
+        tuner = dataclasses.replace(other, model="", best_values="")
     src = source_file(Path(run_dir).expanduser(), tuner)
     meta = checkpoint.load(src, {"kind": tuner.kind})[1] if tuner.kind in LEARNED_KINDS else {}
     if tuner.kind in LEARNED_KINDS:
@@ -96,6 +113,7 @@ def ship(
                 f"{src} is not in a study folder: say what trained it (--trained-by)"
             )
         trained_by = f"navtuner reproduce --scale {state['scale']}"
+    trained_by += note
     if not seeds:
         if "seed" not in meta:
             raise NavTunerError(f"{src} records no training seed: give it (--seed)")

@@ -103,3 +103,33 @@ def test_shipped_files_are_off_when_configured(folder, tmp_path):
     r = runner.invoke(app, ["run", "tuner=dqn_7d", f"paths.runs_dir={tmp_path / 'runs'}",
                             "paths.shipped=false", *QUICK])  # fmt: skip
     assert r.exit_code == 2 and "shipped models are off here" in r.stderr
+
+
+def _record_seed(path, seed):
+    from navtuner_cli.policy import checkpoint
+
+    state, meta = checkpoint.load(path)
+    checkpoint.save(path, state, {**meta, "seed": seed})
+
+
+def test_best_of_ships_the_training_the_rule_picks_under_the_presets_name(folder, tmp_path):
+    study = tmp_path / "study"
+    for preset, seed, sr in (("dqn_7d", 0, 0.56), ("dqn_7d_s1", 1, 0.62), ("dqn_7d_s2", 2, 0.60)):
+        d = study / f"train_{preset}" / "models" / preset
+        save_dqn(d / "model.pt", space="7d", seed=seed)
+        _record_seed(d / "model.pt", seed)  # as a real training does
+        (d / "eval_log.csv").write_text(
+            "rollout,episodes,successes,sr,sr_lo,sr_hi,spl\n"
+            f"0,50,20,0.4,0,1,0.3\n4000,50,{round(sr * 50)},{sr},0,1,0.5\n"
+        )
+    r = runner.invoke(app, ["ship", str(study), "--preset", "dqn_7d", "--best-of", "dqn_7d_s1",
+                            "--best-of", "dqn_7d_s2", *PROVENANCE])  # fmt: skip
+    assert r.exit_code == 0, r.output
+    assert str(study / "train_dqn_7d_s1") in r.stdout  # the source: seed 1's training
+    (entry,) = json.loads((folder / "manifest.json").read_text())["files"]
+    assert entry["preset"] == "dqn_7d" and entry["path"] == "models/dqn_7d/model.pt"
+    assert entry["seeds"] == [1]
+    assert "training dqn_7d_s1, chosen among dqn_7d, dqn_7d_s1, dqn_7d_s2" in entry["trained_by"]
+    assert entry["held_out"]["greedy_sr_final"] == {"dqn_7d": 0.56, "dqn_7d_s1": 0.62, "dqn_7d_s2": 0.6}
+    r = runner.invoke(app, ["ship", str(study), "--preset", "oracle", "--best-of", "x", *PROVENANCE])
+    assert r.exit_code == 2 and "--best-of picks among DQN trainings" in r.output
