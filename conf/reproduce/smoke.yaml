@@ -23,7 +23,7 @@ baselines:  # fixed settings the study finds itself, evaluated as tuners
                 obstacles=nonuniform, world.layout=0, "static.levels=[1.0]", static.timeout=20]
   modes: [dqn_7d, dqn_7d_s1, dqn_7d_s2]  # <preset>_mode: the setting its greedy policy holds longest
 evaluation:
-  overrides: [obstacles=test_types, episode.timeout=40]
+  overrides: [obstacles=test_types, episode.timeout=300]  # the paper's limit: DV finishes the empty scenes (44-115 s)
   seed_start: 300000
   levels: [0.0, 1.0]
   tuners: [fixed, oracle, classifier_linear, classifier_mlp, classifier_cnn, regressor_linear,

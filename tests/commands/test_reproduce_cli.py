@@ -495,3 +495,20 @@ def test_the_real_collect_stage_of_the_smoke_scale_end_to_end(tmp_path, capsys):
     assert not (out / "report").exists() and not list(out.glob("eval_*"))  # only the stage asked
     code, text, err = _run(args, capsys)
     assert code == 0 and "0 units run, 1 done before" in text, text
+
+
+def test_dv_finishes_the_smoke_evaluations_empty_problems(tmp_path):
+    """The smoke scale can fail: DV (the fixed defaults) reaches the goal of each
+    scene's first evaluation problem with no obstacles within the smoke's limit, so a
+    broken navigation stack turns the smoke's numbers to 0 % and this test red."""
+    from navtuner_cli.config import load_spec
+    from navtuner_cli.experiment.episode import run_episode
+
+    study = R.plan("smoke", tmp_path / "s")
+    for unit in (u for u in study.units if u.stage == "evaluate"):
+        ovs = [o for o in unit.overrides if not o.startswith("sweep.")]
+        spec = load_spec([*ovs, "tuner=fixed", "obstacles.fraction=0.0",
+                          f"seed={study.evaluation['seed_start']}"])  # fmt: skip
+        result = run_episode(spec)
+        assert result.outcome == "success", (unit.name, result.outcome, result.time)
+        assert result.time < spec.episode.timeout
