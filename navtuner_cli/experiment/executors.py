@@ -250,7 +250,12 @@ class DaskExecutor:
             raise NavTunerError("executor=dask needs executor.address=tcp://HOST:PORT")
         import logging
 
-        from distributed import Client
+        try:
+            from distributed import Client
+        except ImportError:
+            raise NavTunerError(
+                'executor=dask needs dask.distributed: pip install "navtuner[cluster]"'
+            ) from None
 
         # A failed connection logs its own traceback-laden warnings; the one-line error suffices.
         quiet = [logging.getLogger(n) for n in ("distributed", "distributed.comm.core")]

@@ -16,15 +16,25 @@ parameters.
 The episode is built from Hydra overrides (or an `EpisodeSpec`); without a
 seed, `reset` draws the episode seed from the environment's generator. The
 defaults are the training episodes of `navtuner train dqn`.
+
+Importing this module registers the id NavTuner-v0 with gymnasium, so
+gymnasium's module-qualified id builds it from any script, with no import of
+ours first: `gymnasium.make("navtuner_cli.learn.env:NavTuner-v0", overrides=[...])`.
+gymnasium is the `gym` extra (`pip install "navtuner[gym]"`).
 """
 
 from __future__ import annotations
 
 import dataclasses
 
-import gymnasium as gym
+try:
+    import gymnasium as gym
+    from gymnasium import spaces
+except ImportError as exc:  # the optional extra
+    raise ImportError(
+        'the NavTuner gymnasium environment needs gymnasium: pip install "navtuner[gym]"'
+    ) from exc
 import numpy as np
-from gymnasium import spaces
 
 from navtuner_cli import params as P
 from navtuner_cli.experiment.episode import EpisodeLoop, episode_world
@@ -33,7 +43,8 @@ from navtuner_cli.nav.reference import distance_to_path
 from navtuner_cli.params import planner_params
 from navtuner_cli.spec import EpisodeSpec
 
-ENV_ID = "navtuner_cli:NavTuner-v0"
+ENV_ID = "NavTuner-v0"
+MAKE_ID = f"navtuner_cli.learn.env:{ENV_ID}"  # what gymnasium.make takes, from anywhere
 
 
 class NavTunerEnv(gym.Env):
@@ -125,3 +136,7 @@ class NavTunerEnv(gym.Env):
     def close(self) -> None:
         self._close_loop()
         super().close()
+
+
+if ENV_ID not in gym.registry:
+    gym.register(id=ENV_ID, entry_point=f"{__name__}:NavTunerEnv")

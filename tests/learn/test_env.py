@@ -48,7 +48,7 @@ def test_observations_are_in_the_space_and_reset_follows_the_seed():
 
 
 def test_gymnasium_make_builds_the_7d_env_and_steps_to_the_end():
-    env = gymnasium.make("navtuner_cli:NavTuner-v0", overrides=["tuner=dqn_7d", *SHORT])
+    env = gymnasium.make("navtuner_cli.learn.env:NavTuner-v0", overrides=["tuner=dqn_7d", *SHORT])
     try:
         assert list(env.action_space.nvec) == [len(P.BINS[n]) for n in P.SPACE_7D]
         obs, info = env.reset(seed=4)
