@@ -20,7 +20,7 @@ footprint_padding: 0.02
 footprint_model: point
 # A newly sensed obstacle on the path replans at once only within this range [m];
 # -1: d_LA, 0: never (the default: as in the paper, a path that sensing shows
-# blocked waits for the periodic f_GP replan; see the README's Table I).
+# blocked waits for the periodic f_GP replan; see docs/findings/fixed-defaults.md, Table I).
 blocked_replan_range: 0.0
 recovery_after: 1.0
 recovery_turn_rate: 0.75

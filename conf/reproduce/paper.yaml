@@ -5,7 +5,7 @@
 description: the paper's counts (3000 collect runs, 1000 / 4000 rollouts, the headline DQNs on 3 training seeds, >= 200 / 50 seeds per cell)
 collect: [collect=paper]  # 50 runs x 4 rho x (10 d_LA + 5 f_GP bins) = 3000 episodes of 600 s
 # the six presets at their defaults (at most 60 epochs, best validation epoch kept), stopped
-# 10 epochs after the last validation-loss gain (README: "Supervised tuners, early stopping")
+# 10 epochs after the last validation-loss gain (docs/findings/learned-tuners.md: "Supervised tuners, early stopping")
 supervised: [tuner.supervised.patience=10]
 dqn:  # preset -> overrides; each is trained, then its greedy snapshots are evaluated
   dqn_2d_scratch: []  # 1000 rollouts

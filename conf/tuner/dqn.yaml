@@ -10,7 +10,7 @@ model: ""  # empty = the newest runs/**/models/<name>/model.pt
 hidden: [160, 128]  # the authors' trunk widths (REFERENCE section 4)
 dqn:
   # Learner settings chosen on the known-answer problems (benchmarks/bench_learner.py,
-  # README "Does the learner learn?"); before them: lr 5e-4, buffer 6400 (the
+  # docs/findings/learned-tuners.md); before them: lr 5e-4, buffer 6400 (the
   # authors'), one update per 4 decisions, reward scale 0.01.
   lr: 0.002
   gamma: 0.99

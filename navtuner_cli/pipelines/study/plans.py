@@ -131,8 +131,8 @@ def _supervised_units(ctx: _Planning, data: dict, collect_sel, s: dict, n_col: i
         ctx.checked.add(preset)
         # Costed at all `epochs`, the most it runs: with early stopping
         # (tuner.supervised.patience) where a training stops is known only once it has
-        # (some presets stop within a third of their epochs, others run them all: README,
-        # "Supervised tuners, early stopping"), so the projection is an upper bound. The
+        # (some presets stop within a third of their epochs, others run them all:
+        # docs/findings/learned-tuners.md, "Supervised tuners, early stopping"), so the projection is an upper bound. The
         # rate it multiplies is per epoch run (runner._run_supervised).
         units.append(Unit("supervised", f"supervised/{preset}", ovs,
                           costs=[Cost(f"supervised:{t.arch}", t.supervised.epochs * n_col, False)],
