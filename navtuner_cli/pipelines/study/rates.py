@@ -49,7 +49,7 @@ def rates(runs: Path) -> dict[str, dict]:
     return table
 
 
-def _rate_of(key: str, table: dict[str, dict]) -> tuple[float, str]:
+def rate_of(key: str, table: dict[str, dict]) -> tuple[float, str]:
     """The rate of `key`, or of the same stage at the nearest time limit, scaled by it."""
     if key in table:
         return table[key]["rate"], table[key]["source"]
@@ -83,7 +83,7 @@ def projection(study: Study, workers: Sequence[int] = WORKERS, runs: Path | None
         s = 0.0
         for u in units:
             for c in u.costs:
-                r, src = _rate_of(c.key, table)
+                r, src = rate_of(c.key, table)
                 used[c.key] = (r, src)
                 s += r * c.amount / (local if c.parallel else 1)
                 if c.parallel:
