@@ -31,7 +31,7 @@ def _commands(page: Path) -> list[tuple[str, str]]:
     out = []
     for block in _blocks(page.read_text()):
         text = block.replace("\\\n", " ")
-        for n, line in enumerate(text.splitlines(), start=1):
+        for line in text.splitlines():
             line = line.strip()
             for part in re.split(r"\s*&&\s*|\s*;\s*", line):
                 part = part.strip()
