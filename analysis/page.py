@@ -123,14 +123,25 @@ class RunLine:
     config: str
 
 
-Block = Heading | Paragraph | Bullets | Figure | FileLink | TableBlock | Frame | RunLine
+@dataclass
+class Toc:
+    """A table of contents: (title, anchor id) per entry, linked on the same page."""
+
+    entries: list[tuple[str, str]]
+
+
+Block = Heading | Paragraph | Bullets | Figure | FileLink | TableBlock | Frame | RunLine | Toc
 
 
 def to_markdown(blocks: list[Block]) -> str:
     md: list[str] = []
     for b in blocks:
         if isinstance(b, Heading):
+            if b.id:  # an explicit anchor, the same in every Markdown renderer
+                md.append(f'<a id="{b.id}"></a>')
             md += [f"{'#' * b.level} {b.md()}", ""]
+        elif isinstance(b, Toc):
+            md += [f"- [{t}](#{i})" for t, i in b.entries] + [""]
         elif isinstance(b, Paragraph):
             md += [b.body.md(), ""]
         elif isinstance(b, Bullets):
@@ -167,6 +178,10 @@ def to_html(blocks: list[Block], title: str, css: str) -> str:
             body.append(f"<p{css_class}>{b.body.html()}</p>")
         elif isinstance(b, Bullets):
             body += ["<ul>"] + [f"<li>{html.escape(n)}</li>" for n in b.items] + ["</ul>"]
+        elif isinstance(b, Toc):
+            body += (["<nav><ul>"]
+                     + [f'<li><a href="#{i}">{html.escape(t)}</a></li>' for t, i in b.entries]
+                     + ["</ul></nav>"])  # fmt: skip
         elif isinstance(b, Figure):
             body.append(f'<figure><img src="{b.file}" alt="{html.escape(b.title)}"></figure>')
         elif isinstance(b, FileLink):

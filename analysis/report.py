@@ -592,37 +592,27 @@ def _figure_file(stem: str, formats) -> str:
     return f"{stem}.{formats[0]}"
 
 
+RUNS_PAGE = "runs"  # runs.md / runs.html: every run's meta and config.yaml
+
+
 def _write_index(rep: Report, formats, meta, counts, errs) -> None:
     now = _dt.datetime.now().isoformat(timespec="seconds")
     blocks = _index_blocks(rep, formats, meta, counts, errs, now)
     (rep.out / "index.md").write_text(page.to_markdown(blocks))
     (rep.out / "index.html").write_text(page.to_html(blocks, "NavTuner report", _CSS))
-    rep.files += [rep.out / "index.md", rep.out / "index.html"]
+    runs = _runs_blocks(meta)
+    (rep.out / f"{RUNS_PAGE}.md").write_text(page.to_markdown(runs))
+    (rep.out / f"{RUNS_PAGE}.html").write_text(page.to_html(runs, "NavTuner report: runs", _CSS))
+    rep.files += [rep.out / "index.md", rep.out / "index.html",
+                  rep.out / f"{RUNS_PAGE}.md", rep.out / f"{RUNS_PAGE}.html"]  # fmt: skip
 
 
-def _index_blocks(rep: Report, formats, meta, counts, errs, now: str) -> list:
-    """The index page as blocks: header, notes, every item, the runs, counts, errors."""
+def _runs_blocks(meta) -> list:
+    """The runs page: per ledger its path, meta and resolved config.yaml."""
     P = page
-    blocks = [
-        P.Heading(1, "NavTuner report"),
-        P.Paragraph(P.text(f"Generated {now} from {len(meta)} ledger(s): {rep.episodes} "
-                           f"episodes, {rep.errors} error episodes.")),
-    ]  # fmt: skip
-    if rep.notes:
-        blocks += [P.Heading(2, "Not drawn / notes"), P.Bullets(list(rep.notes))]
-    for item in rep.items:
-        blocks.append(P.Heading(2, item.title, id=item.id))
-        if item.figure:
-            f = _figure_file(item.figure, formats)
-            others = [f"{item.figure}.{x}" for x in formats if f"{item.figure}.{x}" != f]
-            blocks.append((P.FileLink if f.endswith(".pdf") else P.Figure)(f, item.title))
-            if others:
-                links = [p for o in others for p in (", ", ("link", o, o))][1:]
-                blocks.append(P.Paragraph(P.text("Also: ", *links)))
-        if item.caption:
-            blocks.append(P.Paragraph(P.text(item.caption), css="caption"))
-        blocks += [P.TableBlock(t.title, f"{t.name}.csv", t.frame, t.digits) for t in item.tables]
-    blocks.append(P.Heading(2, "Runs"))
+    blocks = [P.Heading(1, "Runs of the report"),
+              P.Paragraph(P.text(f"{len(meta)} ledger(s); each with its meta.json and the "
+                                 "config.yaml its episodes ran with."))]  # fmt: skip
     for m in meta:
         info = m.get("meta") or {}
         extra = {k: v for k, v in info.items() if k not in {"code_version", "created", "command"}}
@@ -638,10 +628,53 @@ def _index_blocks(rep: Report, formats, meta, counts, errs, now: str) -> list:
                 config=m["config"] or "",
             )
         )
+    return blocks
+
+
+def _index_blocks(rep: Report, formats, meta, counts, errs, now: str) -> list:
+    """The index page as blocks: header, notes, every item, the runs, counts, errors."""
+    P = page
+    blocks = [
+        P.Heading(1, "NavTuner report"),
+        P.Paragraph(P.text(f"Generated {now} from {len(meta)} ledger(s): {rep.episodes} "
+                           f"episodes, {rep.errors} error episodes.")),
+    ]  # fmt: skip
+    toc = [("Not drawn / notes", "notes")] if rep.notes else []
+    toc += [(item.title, item.id) for item in rep.items]
+    toc += [("Runs", "runs"), ("Episodes per cell", "counts"), ("Error episodes", "errors")]
+    blocks += [P.Heading(2, "Contents"), P.Toc(toc)]
+    if rep.notes:
+        blocks += [P.Heading(2, "Not drawn / notes", id="notes"), P.Bullets(list(rep.notes))]
+    for item in rep.items:
+        blocks.append(P.Heading(2, item.title, id=item.id))
+        if item.figure:
+            f = _figure_file(item.figure, formats)
+            others = [f"{item.figure}.{x}" for x in formats if f"{item.figure}.{x}" != f]
+            blocks.append((P.FileLink if f.endswith(".pdf") else P.Figure)(f, item.title))
+            if others:
+                links = [p for o in others for p in (", ", ("link", o, o))][1:]
+                blocks.append(P.Paragraph(P.text("Also: ", *links)))
+        if item.caption:
+            blocks.append(P.Paragraph(P.text(item.caption), css="caption"))
+        blocks += [P.TableBlock(t.title, f"{t.name}.csv", t.frame, t.digits) for t in item.tables]
+    runs = pd.DataFrame(
+        {"run": [m["run"] for m in meta],
+         "created": [str((m.get("meta") or {}).get("created", "")) for m in meta],
+         "command": [str((m.get("meta") or {}).get("command", "")) for m in meta]}
+    )  # fmt: skip
     blocks += [
-        P.Heading(2, P.text("Episodes per cell (", ("link", "csv", "episode_counts.csv"), ")")),
+        P.Heading(2, "Runs", id="runs"),
+        P.Paragraph(P.text(f"{len(meta)} ledger(s); their meta and config.yaml dumps: ",
+                           ("link", f"{RUNS_PAGE}.md", f"{RUNS_PAGE}.md"), " / ",
+                           ("link", f"{RUNS_PAGE}.html", f"{RUNS_PAGE}.html"), ".")),
+        P.Frame(runs, 3),
+    ]  # fmt: skip
+    blocks += [
+        P.Heading(2, P.text("Episodes per cell (", ("link", "csv", "episode_counts.csv"), ")"),
+                  id="counts"),
         P.Frame(counts, 3),
-        P.Heading(2, P.text(f"Error episodes: {len(errs)} (", ("link", "csv", "errors.csv"), ")")),
+        P.Heading(2, P.text(f"Error episodes: {len(errs)} (", ("link", "csv", "errors.csv"), ")"),
+                  id="errors"),
     ]
     shown = errs.head(100)
     if len(errs):

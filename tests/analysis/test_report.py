@@ -74,7 +74,7 @@ def test_full_report_writes_every_file(full):
         assert (rep.out / f"{stem}.pdf").read_bytes().startswith(b"%PDF")
     for stem in FULL_TABLES:
         assert {f"{stem}.csv", f"{stem}.md"} <= names, stem
-    assert {"index.md", "index.html"} <= names
+    assert {"index.md", "index.html", "runs.md", "runs.html"} <= names
     assert rep.notes == []
     assert rep.episodes == 73 + 8 + 40 and rep.errors == 1
     assert {p.name for p in rep.files} == names
@@ -93,9 +93,26 @@ def test_index_embeds_figures_numbers_and_metadata(full):
     cells = [c.strip() for c in row.strip("|").split("|")]
     assert cells[4:6] == ["25.00", "4.00"] and 0.0 < float(cells[3]) <= 1.0  # d_LA p between
     assert "| DV (egoTEB) | 3 | 58.3 | 50.0 |" in md
-    assert "v0.1.0-test" in md and "seeds: 4" in md  # code version and config
+    # The config dumps are on the runs page, linked from the index, not in it.
+    runs = (rep.out / "runs.md").read_text()
+    assert "v0.1.0-test" in runs and "seeds: 4" in runs  # code version and config
+    assert "seeds: 4" not in md and "(runs.md)" in md and '<a href="runs.html">' in html
+    assert "config.yaml</summary>" in (rep.out / "runs.html").read_text()
     assert "RuntimeError: planner diverged" in md and "Error episodes: 1" in md
     assert "<table>" in html and "planner diverged" in html
+
+
+def test_index_opens_with_contents_linking_every_section(full):
+    rep, _ = full
+    md = (rep.out / "index.md").read_text()
+    html = (rep.out / "index.html").read_text()
+    toc = md[md.index("## Contents"):md.index("<a id=", md.index("## Contents"))]
+    for item in rep.items:
+        assert f"(#{item.id})" in toc, item.id
+        assert f'<a id="{item.id}"></a>\n## {item.title}' in md
+        assert f'<a href="#{item.id}">' in html and f'<h2 id="{item.id}">' in html
+    for anchor in ("runs", "counts", "errors"):
+        assert f"(#{anchor})" in toc and f'<a id="{anchor}"></a>' in md
 
 
 def test_missing_data_gives_notes_not_crashes(eval_run, tmp_path):
