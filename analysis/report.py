@@ -529,8 +529,9 @@ def _static_search(df, run_dirs, notes):
                 continue
             pairs.append(
                 Table(f"static_paired_vs_{baseline}", f"Paired against {baseline}", frame,
-                      {"McNemar p": 4, "pairs": 0, "b (only baseline)": 0, "c (only tuner)": 0}, "b: only the baseline succeeded; c: only the "
-                      "tuner; exact McNemar p; 95 % Wald interval on the paired difference.")
+                      {"pairs": 0, "only tuner": 0, "only baseline": 0},
+                      "only tuner / only baseline: the problems only one of the two solved; exact "
+                      "McNemar p; 95 % Bonett-Price interval on the paired difference, in points.")
             )  # fmt: skip
     files = loading.find_files(run_dirs, static_best.FILENAME)
     entries, frames, sources = [], [], []

@@ -148,9 +148,9 @@ def paired(df: pd.DataFrame, baseline: str = "fixed") -> pd.DataFrame:
                     "diff (points)": 100 * st["diff"],
                     "95 % CI low": 100 * st["diff_lo"],
                     "95 % CI high": 100 * st["diff_hi"],
-                    "b (only baseline)": st["dv_only"],
-                    "c (only tuner)": st["tuner_only"],
-                    "McNemar p": st["p_mcnemar"],
+                    "only tuner": st["tuner_only"],  # the order of every paired table
+                    "only baseline": st["dv_only"],
+                    "p McNemar": st["p_mcnemar"],
                     "detectable (points)": 100 * st["mdd"],
                 }
             )

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import html
 import math
+import re
 
 import numpy as np
 import pandas as pd
@@ -280,12 +281,27 @@ def _fmt(value, digits: int) -> str:
     return str(value)
 
 
+_P_COLUMN = re.compile(r"^p($|[ _])")  # p, p_mcnemar, "p McNemar", "p dSR (bootstrap)"
+
+
+def p_text(p) -> str:
+    """A p-value as every table shows it: "< 0.001" below 0.001, else three decimals."""
+    if p is None or (isinstance(p, float | np.floating) and math.isnan(p)):
+        return "-"
+    p = float(p)
+    return "< 0.001" if p < 0.001 else f"{p:.3f}"
+
+
 def _cells(df: pd.DataFrame, digits) -> tuple[list[str], list[list[str]]]:
     header = [str(c) for c in df.columns]
+    is_p = [bool(_P_COLUMN.match(str(c))) for c in df.columns]
     rows = []
     for rec in df.itertuples(index=False):
         row = []
-        for col, v in zip(df.columns, rec, strict=True):
+        for col, v, p in zip(df.columns, rec, is_p, strict=True):
+            if p and isinstance(v, int | float | np.integer | np.floating):
+                row.append(p_text(v))
+                continue
             d = digits.get(col, 2) if isinstance(digits, dict) else digits
             row.append(_fmt(v, d))
         rows.append(row)

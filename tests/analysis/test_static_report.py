@@ -52,13 +52,13 @@ def test_report_draws_the_search_and_pairs_static_with_dv(tmp_path):
             }
     b = sum(ok["dv"][s] and not ok["st"][s] for s in ok["dv"])
     c = sum(ok["st"][s] and not ok["dv"][s] for s in ok["dv"])
-    assert (row["b (only baseline)"], row["c (only tuner)"]) == (b, c)
+    assert (row["only baseline"], row["only tuner"]) == (b, c)
     assert row["diff (points)"] == pytest.approx(100 * (c - b) / 12)
     # The same pairs seen from the static setting: DV against it, b and c swapped.
     vs = pd.read_csv(tmp_path / "report" / "static_paired_vs_static.csv")
     (dv_row,) = vs.to_dict("records")
     assert dv_row["tuner"] == "fixed" and dv_row["pairs"] == 12
-    assert (dv_row["b (only baseline)"], dv_row["c (only tuner)"]) == (c, b)
+    assert (dv_row["only baseline"], dv_row["only tuner"]) == (c, b)
     assert "static" in (tmp_path / "report" / "index.md").read_text()
 
 

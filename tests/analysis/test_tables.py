@@ -107,3 +107,15 @@ def test_renderers_escape_and_format():
     assert "| <x> | - |" in md
     html = tables.to_html(df, 1)
     assert "&lt;x&gt;" in html and "<td>1.2</td>" in html
+
+
+def test_every_p_column_prints_one_way():
+    from analysis.tables import p_text, to_markdown
+
+    assert [p_text(x) for x in (0.0, 1.9e-05, 0.000999, 0.001, 0.0642, 1.0)] == [
+        "< 0.001", "< 0.001", "< 0.001", "0.001", "0.064", "1.000"]  # fmt: skip
+    assert p_text(float("nan")) == "-" and p_text(None) == "-"
+    df = pd.DataFrame({"p_mcnemar": [2e-5], "p McNemar": [0.5], "p dSR (bootstrap)": [0.04],
+                       "pairs": [10], "diff": [0.12345]})  # fmt: skip
+    row = to_markdown(df, 2).splitlines()[2]
+    assert row == "| < 0.001 | 0.500 | 0.040 | 10 | 0.12 |"

@@ -172,9 +172,9 @@ def test_paired_comparison_counts_discordant_pairs_by_hand():
     # An unpaired static episode (a seed DV did not run) is left out.
     rows.append({**rows[-1], "seed": 99})
     (row,) = paired(pd.DataFrame(rows)).to_dict("records")
-    assert row["pairs"] == 10 and (row["b (only baseline)"], row["c (only tuner)"]) == (2, 4)
+    assert row["pairs"] == 10 and (row["only tuner"], row["only baseline"]) == (4, 2)
     assert row["SR (%)"] == 80 and row["SR fixed (%)"] == 60 and row["diff (points)"] == 20
-    assert row["McNemar p"] == pytest.approx(binomtest(4, 6, 0.5).pvalue)  # 0.6875
+    assert row["p McNemar"] == pytest.approx(binomtest(4, 6, 0.5).pvalue)  # 0.6875
     # Bonett-Price: one pseudo-pair on each discordant count, (4+1)/12 - (2+1)/12 +- ...
     pb, pc = 5 / 12, 3 / 12
     half = 1.959963984540054 * ((pb + pc - (pb - pc) ** 2) / 12) ** 0.5
