@@ -190,11 +190,11 @@ def to_html(blocks: list[Block], title: str, css: str) -> str:
             body += [
                 f"<details open><summary>{html.escape(b.title)} "
                 f'(<a href="{b.csv}">csv</a>)</summary>',
-                tables.to_html(b.frame, b.digits),
+                f'<div class="scroll">{tables.to_html(b.frame, b.digits)}</div>',
                 "</details>",
             ]
-        elif isinstance(b, Frame):
-            body.append(tables.to_html(b.frame, b.digits))
+        elif isinstance(b, Frame):  # a wide table scrolls in its box, the page does not
+            body.append(f'<div class="scroll">{tables.to_html(b.frame, b.digits)}</div>')
         elif isinstance(b, RunLine):
             command = f", command <code>{html.escape(b.command)}</code>" if b.command else ""
             body.append(

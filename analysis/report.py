@@ -691,4 +691,5 @@ _CSS = (
     "td,th{border:1px solid #ccc;padding:2px 6px;text-align:right}"
     "th{background:#f3f3f3}img{max-width:100%}.caption{color:#555}"
     "pre{background:#f7f7f7;padding:.5em;overflow-x:auto;font-size:12px}"
+    ".scroll{overflow-x:auto;max-width:100%}"
 )
