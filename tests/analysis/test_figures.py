@@ -133,3 +133,27 @@ def test_style_is_stable():
     a, b = style.tuner_style("my_new_tuner"), style.tuner_style("my_new_tuner")
     assert a == b and a.color not in {s.color for s in style.TUNERS.values()}
     assert style.tuner_order(["zeta", "dqn_7d", "fixed"]) == ["fixed", "dqn_7d", "zeta"]
+
+
+def test_style_of_the_derived_presets_and_training_seeds():
+    assert style.tuner_label("static_7d") == "static 7D"
+    assert style.tuner_label("static_2d") == "static 2D"
+    assert style.tuner_label("dqn_7d_s1_mode") == "7D mode (s1)"
+    assert style.tuner_label("dqn_7d_s2") == "7D-DQN (s2)"
+    # a mode preset wears its policy's colour, dotted
+    assert style.tuner_color("dqn_7d_s1_mode") == style.tuner_color("dqn_7d_s1")
+    assert style.tuner_style("dqn_7d_s1_mode").linestyle == ":"
+    # an unlisted training seed of a listed preset is named after it
+    assert style.tuner_style("dqn_7d_s3").label == "7D-DQN (s3)"
+    assert style.tuner_style("dqn_2d_warm_s1").short == "DQN WS s1"
+    assert style.seed_variant("dqn_7d_s12") == ("dqn_7d", 12)
+    assert style.seed_variant("dqn_7d_s1_mode") is None
+    fam = style.tuner_families(["dqn_7d_mode", "fixed", "oracle", "regressor_cnn", "dqn_2d_long_s2",
+                                "dqn_7d_s1", "mine"], {"mine": "fixed"})  # fmt: skip
+    assert fam == {
+        "fixed settings": ["fixed", "dqn_7d_mode", "mine"],
+        "oracle + supervised": ["oracle", "regressor_cnn"],
+        "2D DQN": ["dqn_2d_long_s2"],
+        "7D DQN": ["dqn_7d_s1"],
+    }
+    assert style.tuner_family("something_else") == "other"
