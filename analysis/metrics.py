@@ -23,6 +23,9 @@ from navtuner_cli.stats import Z95, wilson_interval  # noqa: F401 - re-exported
 # obstacles for every tuner (they are all derived from the spec seed).
 SCENARIO = ("world", "layout", "fraction", "rho", "placement", "seed")
 
+# The package's fixed preset (conf/tuner/fixed.yaml): off its defaults, a sweep point.
+FIXED_PRESET = "fixed"
+
 
 def finished(df: pd.DataFrame) -> pd.DataFrame:
     """Episodes that ran to an outcome (drops crashed episodes)."""
@@ -114,9 +117,10 @@ def defaults_mask(df: pd.DataFrame) -> pd.Series:
 def evaluation_rows(df: pd.DataFrame) -> pd.DataFrame:
     """Finished episodes of tuner comparisons, with a `scene` column (figure panel).
 
-    Parameter-sweep episodes (an axis names a tunable parameter, or a fixed
-    tuner set off its defaults) belong to Table I and Fig. 4 only: they are
-    not the "DV (egoTEB)" baseline. Episodes of a training's greedy snapshots
+    Parameter-sweep episodes (an axis names a tunable parameter, or the package's
+    fixed preset set off its defaults) belong to Table I and Fig. 4 only: they are
+    not the "DV (egoTEB)" baseline. A fixed preset of its own name (a study's
+    static_7d or dqn_7d_mode) is a setting compared beside the tuners. Episodes of a training's greedy snapshots
     (a model under a `snapshots/` folder) are learning-curve points, not the
     trained tuner. A world run on several layouts is split into one scene per
     layout.
@@ -127,7 +131,7 @@ def evaluation_rows(df: pd.DataFrame) -> pd.DataFrame:
     if "swept" in d:
         d = d[d["swept"].isna()]
     if "tuner_kind" in d:
-        d = d[(d["tuner_kind"] != "fixed") | defaults_mask(d)]
+        d = d[(d["tuner_kind"] != "fixed") | (d["tuner"] != FIXED_PRESET) | defaults_mask(d)]
     return add_scene(d)
 
 

@@ -126,8 +126,11 @@ def problem_rows(ev: pd.DataFrame) -> pd.DataFrame:
 
 
 def dv_mask(d: pd.DataFrame) -> pd.Series:
-    """The rows of the DV baseline: the fixed tuner at the default values."""
-    return (d["tuner_kind"] == "fixed") & metrics.defaults_mask(d)
+    """The rows of the DV baseline: the package's fixed preset at the default values.
+    A fixed preset of another name that holds the defaults too (a static search whose
+    best setting is DV) is a setting of its own, compared with DV like any other."""
+    fixed = (d["tuner_kind"] == "fixed") & (d["tuner"] == metrics.FIXED_PRESET)
+    return fixed & metrics.defaults_mask(d)
 
 
 def paired_vs_dv(ev: pd.DataFrame) -> pd.DataFrame:

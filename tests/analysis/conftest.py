@@ -82,12 +82,16 @@ def make_episode(
     placement: str = "uniform",
     params: dict | None = None,
     max_obstacles: int = 200,
+    kind: str | None = None,
 ):
-    """(spec, result) of one synthetic episode."""
+    """(spec, result) of one synthetic episode; the tuner kind is `kind`, else fixed or
+    oracle for those two names and dqn for any other."""
     spec = EpisodeSpec(
         world=WorldSpec(name=world, layout=layout, max_obstacles=max_obstacles),
         obstacles=ObstacleSpec(fraction=fraction, rho=rho, placement=placement),
-        tuner=TunerSpec(name=tuner, kind=TUNER_KIND.get(tuner, "dqn"), params=dict(params or {})),
+        tuner=TunerSpec(
+            name=tuner, kind=kind or TUNER_KIND.get(tuner, "dqn"), params=dict(params or {})
+        ),
         seed=seed,
     )
     requested = round(fraction * max_obstacles)

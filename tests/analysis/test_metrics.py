@@ -9,6 +9,8 @@ from scipy.stats import binomtest
 
 import analysis
 from analysis import metrics
+from navtuner_cli import params as P
+from tests.analysis.conftest import make_episode, write_run
 
 
 def test_wilson_known_values():
@@ -133,6 +135,21 @@ def test_evaluation_rows_exclude_sweeps_and_errors(eval_run, sweep_run):
     assert len(df) == 72 + 1 + 40
     assert len(ev) == 72  # sweep episodes and the crashed one are gone
     assert set(ev["scene"]) == {"maze", "sector"}
+
+
+def test_evaluation_rows_keep_a_studys_fixed_presets(tmp_path):
+    # static_7d is a fixed preset of its own name off the defaults: a setting compared
+    # beside the tuners. The package's fixed preset off its defaults is a sweep point.
+    eps = []
+    for tuner, kind, params in (("fixed", None, {}), ("static_7d", "fixed", {"max_depth": 1.5}),
+                                ("fixed", None, {"max_depth": 1.5})):  # fmt: skip
+        spec, result = make_episode(tuner=tuner, kind=kind, params=params)
+        eps.append(({"tuner": tuner}, spec, result))
+    ev = metrics.evaluation_rows(analysis.load([write_run(tmp_path / "presets", eps)]))
+    assert sorted(ev["tuner"]) == ["fixed", "static_7d"]
+    assert ev.set_index("tuner")["param.max_depth"].to_dict() == {
+        "fixed": pytest.approx(P.DEFAULTS.max_depth), "static_7d": 1.5,
+    }  # fmt: skip
 
 
 def test_best_and_worst_values_with_ties(sweep_run):

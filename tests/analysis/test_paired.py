@@ -129,3 +129,18 @@ def test_greedy_snapshot_episodes_are_not_the_trained_tuner(tmp_path):
     assert len(ev) == 6  # the snapshot's three episodes are left out
     r = paired.paired_vs_dv(ev).iloc[0]
     assert (r["n_pairs"], r["tuner_only"], r["dv_only"]) == (3, 1, 0)  # seed 1 only
+
+
+def test_a_preset_holding_the_defaults_is_not_dv(tmp_path):
+    # static_2d found DV's values: compared with DV as a setting of its own, not merged.
+    eps = []
+    for tuner, kind, ok in (("fixed", None, "01"), ("static_2d", "fixed", "012"), ("dqn_7d", None, "0")):
+        for seed in range(4):
+            spec, result = make_episode(tuner=tuner, kind=kind, seed=seed,
+                                        outcome="success" if str(seed) in ok else "collision")  # fmt: skip
+            eps.append(({"tuner": tuner}, spec, result))
+    ev = metrics.evaluation_rows(analysis.load([write_run(tmp_path / "dv", eps)]))
+    d = paired.problem_rows(ev)
+    assert set(d.loc[paired.dv_mask(d), "tuner"]) == {"fixed"}
+    r = paired.paired_vs_dv(ev).set_index("tuner")
+    assert (r.loc["static_2d", "tuner_only"], r.loc["static_2d", "dv_only"]) == (1, 0)
