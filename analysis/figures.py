@@ -392,9 +392,10 @@ def greedy_curves(curves: dict):
 FOREST_MAX_ROWS = 60  # beyond this the forest shows only the pooled rows (level 'all')
 
 
-def paired_forest(t: pd.DataFrame):
-    """SR(tuner) - SR(DV) with 95 % intervals, one row per (scene, level, tuner); only
-    the per-scene pooled rows when there are more than FOREST_MAX_ROWS."""
+def paired_forest(t: pd.DataFrame, reference: str = "DV"):
+    """SR(tuner) - SR(reference) with 95 % intervals, one row per (scene, level, tuner);
+    only the per-scene pooled rows when there are more than FOREST_MAX_ROWS. A
+    `reference` column (`paired.paired_vs_best_fixed`) names each row's reference."""
     if t.empty:
         raise ValueError("no paired comparisons")
     if len(t) > FOREST_MAX_ROWS and (t["level"] == "all").any():
@@ -411,12 +412,14 @@ def paired_forest(t: pd.DataFrame):
             ax.annotate(f"p {r['p_mcnemar']:.2f}{mark}", (1.0, yi), xycoords=("axes fraction", "data"),
                         xytext=(3, 0), textcoords="offset points", va="center", fontsize=6)  # fmt: skip
         ax.axvline(0, color="0.4", lw=0.8)
-        labels = [
-            f"{metrics.scene_label(r['scene'])} | {r['level']} | {style.tuner_style(r['tuner']).short} (n={r['n_pairs']})"
-            for _, r in t.iterrows()
-        ]
-        ax.set_yticks(y, labels, fontsize=6)
-        ax.set_xlabel("SR(tuner) - SR(DV) [points], 95 % paired interval")
+
+        def label(r) -> str:
+            vs = f" vs {style.tuner_style(r['reference']).short}" if "reference" in r else ""
+            return (f"{metrics.scene_label(r['scene'])} | {r['level']} | "
+                    f"{style.tuner_style(r['tuner']).short}{vs} (n={r['n_pairs']})")  # fmt: skip
+
+        ax.set_yticks(y, [label(r) for _, r in t.iterrows()], fontsize=6)
+        ax.set_xlabel(f"SR(tuner) - SR({reference}) [points], 95 % paired interval")
     return fig
 
 

@@ -31,7 +31,7 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
-from analysis import metrics
+from analysis import metrics, style
 from navtuner_cli import params as P
 
 Z95 = metrics.Z95
@@ -133,6 +133,54 @@ def dv_mask(d: pd.DataFrame) -> pd.Series:
     return fixed & metrics.defaults_mask(d)
 
 
+KEY = [*CELL, "seed"]  # one navigation problem
+
+
+def outcomes(rows: pd.DataFrame) -> pd.DataFrame:
+    """`problem_rows` rows as one record per problem (indexed by KEY: a problem run
+    twice counts once, by its first record): its success and level."""
+    return rows.drop_duplicates(KEY).set_index(KEY)[["success", "level"]]
+
+
+def pair_up(tuner: pd.DataFrame, reference: pd.DataFrame) -> pd.DataFrame:
+    """The problems both `outcomes` frames hold, one row each: KEY columns, level,
+    x (the tuner succeeded) and y (the reference succeeded)."""
+    both = tuner.index.intersection(reference.index)
+    return pd.DataFrame({
+        "level": tuner.loc[both, "level"].to_numpy(),
+        "x": tuner.loc[both, "success"].to_numpy(bool),
+        "y": reference.loc[both, "success"].to_numpy(bool),
+    }, index=both).reset_index()  # fmt: skip
+
+
+def compare_cells(
+    pairs: pd.DataFrame, levels: bool = True, pooled: bool = True, **labels
+) -> list[dict]:
+    """`compare` rows of `pair_up` pairs: per (scene, level) if `levels`, and pooled per
+    scene (level 'all') if `pooled` and the scene has several levels; each row starts
+    with scene, level and `labels`."""
+    rows = []
+    for scene, s in pairs.groupby("scene", sort=False):
+        if levels:
+            for level, c in s.groupby("level", sort=False):
+                rows.append({"scene": scene, "level": level, **labels, **compare(c["x"], c["y"])})
+        if pooled and s["level"].nunique() > 1:
+            rows.append({"scene": scene, "level": "all", **labels, **compare(s["x"], s["y"])})
+    return rows
+
+
+def ordered_rows(rows: list[dict], columns) -> pd.DataFrame:
+    """`rows` as a frame of `columns`, by scene, level ('all' last) and tuner."""
+    out = pd.DataFrame(rows, columns=list(columns))
+    order = {s: i for i, s in enumerate(metrics.scene_order(out["scene"]))}
+    tuners = {t: i for i, t in enumerate(style.tuner_order(out["tuner"]))}
+    out["_s"] = out["scene"].map(order)
+    out["_l"] = out["level"].map(_level_rank)
+    out["_t"] = out["tuner"].map(tuners)
+    out = out.sort_values(["_s", "_l", "_t"], kind="stable")
+    return out.drop(columns=["_s", "_l", "_t"]).reset_index(drop=True)
+
+
 def paired_vs_dv(ev: pd.DataFrame) -> pd.DataFrame:
     """Every tuner against DV, per cell and pooled per scene (level 'all').
 
@@ -143,32 +191,116 @@ def paired_vs_dv(ev: pd.DataFrame) -> pd.DataFrame:
     d = problem_rows(ev)
     if d.empty or not dv_mask(d).any():
         raise ValueError("no DV (fixed defaults) episodes to pair with")
-    key = [*CELL, "seed"]
-    dv = d[dv_mask(d)].drop_duplicates(key).set_index(key)["success"]
-    rows = []
+    dv = outcomes(d[dv_mask(d)])
     others = d[~dv_mask(d)]
     if others.empty:
         raise ValueError("no tuner other than DV to compare")
+    rows = []
     for tuner, g in others.groupby("tuner", sort=False):
-        g = g.drop_duplicates(key).set_index(key)
-        both = g.index.intersection(dv.index)
-        if both.empty:
-            continue
-        pairs = pd.DataFrame({"x": g.loc[both, "success"], "y": dv.loc[both]}).reset_index()
-        pairs["level"] = g.loc[both, "level"].to_numpy()
-        for scene, s in pairs.groupby("scene", sort=False):
-            for level, c in s.groupby("level", sort=False):
-                rows.append({"scene": scene, "level": level, "tuner": tuner, **compare(c["x"], c["y"])})
-            if s["level"].nunique() > 1:
-                rows.append({"scene": scene, "level": "all", "tuner": tuner, **compare(s["x"], s["y"])})
+        rows += compare_cells(pair_up(outcomes(g), dv), tuner=tuner)
     if not rows:
         raise ValueError("no tuner shares seeds with DV")
-    out = pd.DataFrame(rows, columns=list(PAIRED_COLUMNS))
-    order = {s: i for i, s in enumerate(metrics.scene_order(out["scene"]))}
-    out["_s"] = out["scene"].map(order)
-    out["_l"] = out["level"].map(_level_rank)
-    out = out.sort_values(["_s", "_l", "tuner"], kind="stable")
-    return out.drop(columns=["_s", "_l"]).reset_index(drop=True)
+    return ordered_rows(rows, PAIRED_COLUMNS)
+
+
+# --- against the best fixed setting -----------------------------------------------------------
+
+REFERENCE_COLUMNS = (
+    "scene", "level", "tuner", "reference", "sr_reference_cell", "n_pairs", "sr_tuner",
+    "sr_reference", "diff", "diff_lo", "diff_hi", "p_mcnemar", "mdd", "tuner_only",
+    "reference_only",
+)  # fmt: skip
+
+
+def fixed_settings(d: pd.DataFrame) -> dict[str, pd.DataFrame]:
+    """{name: `outcomes`} of every fixed setting in `problem_rows` frame `d`: DV
+    (`dv_mask`, under the name "fixed") and every other fixed-kind tuner (a study's
+    static_* and *_mode presets) under its own name."""
+    out = {}
+    if dv_mask(d).any():
+        out[metrics.FIXED_PRESET] = outcomes(d[dv_mask(d)])
+    others = d[(d["tuner_kind"] == "fixed") & (d["tuner"] != metrics.FIXED_PRESET)]
+    for name, g in others.groupby("tuner", sort=False):
+        out[str(name)] = outcomes(g)
+    return out
+
+
+def best_setting(settings: dict[str, pd.DataFrame], where=None) -> tuple[str, float] | None:
+    """(name, SR) of the setting with the highest success rate over its own problems
+    (those `where(frame)` selects, all if None); a tie goes to DV, then to the first in
+    `style.tuner_order`. None if no setting ran a selected problem."""
+    best = None
+    for name in _dv_first(settings):
+        o = settings[name]
+        ok = o["success"] if where is None else o.loc[where(o), "success"]
+        if len(ok) and (best is None or ok.mean() > best[1] + 1e-12):
+            best = (name, float(ok.mean()))
+    return best
+
+
+def _dv_first(settings) -> list[str]:
+    names = style.tuner_order(settings)
+    return sorted(names, key=lambda n: n != metrics.FIXED_PRESET)
+
+
+def in_scene(scene: str, level: str | None = None):
+    """A selector of the `outcomes` rows of `scene` (and of `level` if given)."""
+
+    def where(o: pd.DataFrame):
+        mask = o.index.get_level_values("scene") == scene
+        return mask & (o["level"].to_numpy() == level) if level is not None else mask
+
+    return where
+
+
+def paired_vs_best_fixed(ev: pd.DataFrame) -> pd.DataFrame:
+    """Every tuner that is not a fixed setting against the best fixed setting, on
+    shared problems.
+
+    Per (scene, level) the reference is the fixed setting (DV or a fixed-kind preset,
+    `fixed_settings`) with the highest SR in that cell; the pooled row of a scene
+    (level 'all') pairs with the one fixed setting with the highest SR over the
+    scene's levels (`best_setting`). Columns as `paired_vs_dv`'s, with the reference
+    named, its SR over all its problems of the cell (`sr_reference_cell`, what chose
+    it) and over the pairs (`sr_reference`). `attrs["settings"]`: the fixed settings
+    considered.
+    """
+    d = problem_rows(ev)
+    settings = fixed_settings(d) if len(d) else {}
+    if not settings:
+        raise ValueError("no fixed setting (DV or a fixed preset) to pair with")
+    others = d[d["tuner_kind"] != "fixed"]
+    if others.empty:
+        raise ValueError("no tuner other than the fixed settings to compare")
+    rows = []
+    for tuner, g in others.groupby("tuner", sort=False):
+        for scene, s in g.groupby("scene", sort=False):
+            levels = list(dict.fromkeys(s["level"]))
+            cells = [(level, in_scene(scene, level)) for level in levels]
+            if len(levels) > 1:
+                cells.append(("all", in_scene(scene)))
+            mine = outcomes(s)
+            for level, where in cells:
+                best = best_setting(settings, where)
+                if best is None:
+                    continue
+                ref = settings[best[0]]
+                pairs = pair_up(mine[where(mine)], ref[where(ref)])
+                if pairs.empty:
+                    continue
+                rows.append({"scene": scene, "level": level, "tuner": tuner, "reference": best[0],
+                             "sr_reference_cell": best[1], **_as_reference(compare(pairs["x"], pairs["y"]))})  # fmt: skip
+    if not rows:
+        raise ValueError("no tuner shares seeds with a fixed setting")
+    out = ordered_rows(rows, REFERENCE_COLUMNS)
+    out.attrs["settings"] = _dv_first(settings)
+    return out
+
+
+def _as_reference(row: dict) -> dict:
+    """`compare`'s row with its reference columns named for any reference."""
+    names = {"sr_dv": "sr_reference", "dv_only": "reference_only"}
+    return {names.get(k, k): v for k, v in row.items()}
 
 
 def _level_rank(level: str) -> tuple:

@@ -116,6 +116,7 @@ def build(
         ("Fig. 7", lambda: _fig67(ev, 7, "time", "traversal time")),
         ("Fig. 8", lambda: _fig8(ev)),
         ("Paired vs DV", lambda: _paired(ev)),
+        ("Paired vs the best fixed setting", lambda: _paired_best_fixed(ev)),
         ("Headroom", lambda: _headroom(df)),
         ("Difficulty", lambda: _difficulty(ev)),
         ("DQN training", lambda: _training(run_dirs, rep.notes)),
@@ -357,6 +358,37 @@ def _paired(ev):
         tables=[Table("paired_vs_dv", "Paired vs DV", t, 3)],
     )
     return item, lambda: figures.paired_forest(t)
+
+
+def _paired_best_fixed(ev):
+    _require_eval(ev)
+    t = paired.paired_vs_best_fixed(ev)
+    settings = t.attrs["settings"]
+    if settings == [metrics.FIXED_PRESET]:
+        among = ("DV is the only fixed setting in these runs, so it is the reference "
+                 "throughout and the table repeats Paired vs DV for the tuners that are not "
+                 "fixed settings.")  # fmt: skip
+    else:
+        among = f"Fixed settings considered: {', '.join(style.tuner_label(n) for n in settings)}."
+    item = Item(
+        "paired_best_fixed",
+        "Paired comparison with the best fixed setting on shared seeds",
+        "Every tuner that is not a fixed setting against the best fixed setting (DV, the "
+        "fixed tuner at its defaults, or a fixed preset such as a static search's best "
+        "setting or a 7D policy's most held setting), on the problems both ran. Per cell the "
+        "reference is the fixed setting with the highest SR in that cell (ties to DV); the "
+        "pooled row of a scene ('all') pairs with the one fixed setting with the highest SR "
+        "over the scene's levels. `reference` names it, `sr_reference_cell` is its SR over "
+        "all its problems of the cell, `sr_reference` over the pairs. The reference is chosen "
+        "on the same seeds it is tested on, which favours it: a positive diff here is a "
+        "conservative finding for the tuner, a negative one partly the selection's luck. "
+        "Columns otherwise as in Paired vs DV (tuner_only, reference_only: the discordant "
+        f"pairs). {among} The figure shows every row up to {figures.FOREST_MAX_ROWS}, else "
+        "the pooled ('all') rows.",
+        figure="paired_vs_best_fixed",
+        tables=[Table("paired_vs_best_fixed", "Paired vs the best fixed setting", t, 3)],
+    )
+    return item, lambda: figures.paired_forest(t, reference="best fixed")
 
 
 def _headroom(df):

@@ -131,6 +131,83 @@ def test_greedy_snapshot_episodes_are_not_the_trained_tuner(tmp_path):
     assert (r["n_pairs"], r["tuner_only"], r["dv_only"]) == (3, 1, 0)  # seed 1 only
 
 
+# Best fixed setting: maze, non-uniform, levels 0 / 0.5 / 1.0, seeds 0-9; successful
+# seeds per tuner and level (everything else a collision):
+#                 kind    params         0      0.5      1.0        pooled
+#   fixed         fixed   (DV)           0-9    0-5      0-1        18 / 30
+#   static_7d     fixed   d_LA 1.5       0-9    0-3      0-4        19 / 30
+#   dqn_7d_mode   fixed   f_GP 0.5       0-9    0-4      0-2        18 / 30
+#   dqn_7d        dqn                    0-9    0-7      0,1,5-8    24 / 30
+#   oracle        oracle                 0-9    0-5      0-4        20 / 30
+# Best per cell: level 0 a three-way tie (to DV), 0.5 DV, 1.0 static_7d; pooled static_7d.
+BEST_FIXED = {
+    ("fixed", None, ()): ("0123456789", "012345", "01"),
+    ("static_7d", "fixed", (("max_depth", 1.5),)): ("0123456789", "0123", "01234"),
+    ("dqn_7d_mode", "fixed", (("planner_frequency", 0.5),)): ("0123456789", "01234", "012"),
+    ("dqn_7d", None, ()): ("0123456789", "01234567", "015678"),
+    ("oracle", None, ()): ("0123456789", "012345", "01234"),
+}
+
+
+def _best_fixed_ev(tmp_path, table=BEST_FIXED):
+    eps = []
+    for (tuner, kind, params), per_level in table.items():
+        for level, ok in zip((0.0, 0.5, 1.0), per_level, strict=True):
+            for seed in range(10):
+                spec, result = make_episode(
+                    fraction=level, tuner=tuner, kind=kind, params=dict(params), seed=seed,
+                    placement="nonuniform", outcome="success" if str(seed) in ok else "collision",
+                )  # fmt: skip
+                eps.append(({"tuner": tuner}, spec, result))
+    return metrics.evaluation_rows(analysis.load([write_run(tmp_path / "best", eps)]))
+
+
+def test_paired_vs_best_fixed_by_hand(tmp_path):
+    t = paired.paired_vs_best_fixed(_best_fixed_ev(tmp_path))
+    assert t.attrs["settings"] == ["fixed", "static_7d", "dqn_7d_mode"]
+    assert set(t["tuner"]) == {"dqn_7d", "oracle"}  # fixed settings are references only
+    r = t[t["tuner"] == "dqn_7d"].set_index("level")
+    assert list(r.index) == ["non-uniform, 0 %", "non-uniform, 50 %", "non-uniform, 100 %", "all"]
+    assert list(r["reference"]) == ["fixed", "fixed", "static_7d", "static_7d"]  # tie to DV
+    assert (r.iloc[0]["tuner_only"], r.iloc[0]["reference_only"], r.iloc[0]["diff"]) == (0, 0, 0.0)
+    half = r.loc["non-uniform, 50 %"]  # DV 0-5 vs 0-7: seeds 6, 7 only the tuner
+    assert (half["n_pairs"], half["tuner_only"], half["reference_only"]) == (10, 2, 0)
+    assert half["diff"] == pytest.approx(0.2) and half["p_mcnemar"] == pytest.approx(0.5)
+    full = r.loc["non-uniform, 100 %"]  # static_7d 0-4 vs 0,1,5-8: 5-8 vs 2-4
+    assert (full["tuner_only"], full["reference_only"]) == (4, 3)
+    assert full["sr_reference_cell"] == pytest.approx(0.5) and full["diff"] == pytest.approx(0.1)
+    assert full["p_mcnemar"] == pytest.approx(1.0)
+    pooled = r.loc["all"]  # static_7d over all 30: b = 4 + 4, c = 3
+    assert (pooled["n_pairs"], pooled["tuner_only"], pooled["reference_only"]) == (30, 8, 3)
+    assert pooled["sr_reference_cell"] == pytest.approx(19 / 30)
+    assert pooled["sr_tuner"] == pytest.approx(24 / 30)
+    assert pooled["diff"] == pytest.approx(5 / 30)
+    assert pooled["p_mcnemar"] == pytest.approx(2 * (165 + 55 + 11 + 1) / 2048)
+    assert pooled["diff_lo"] < pooled["diff"] < pooled["diff_hi"]
+    oracle = t[(t["tuner"] == "oracle") & (t["level"] == "non-uniform, 100 %")].iloc[0]
+    assert oracle["reference"] == "static_7d" and oracle["diff"] == 0.0  # the same seeds
+    assert list(t.columns) == list(paired.REFERENCE_COLUMNS)
+
+
+def test_best_fixed_ties_go_to_dv_then_to_the_style_order(tmp_path):
+    # static_7d and dqn_7d_mode both 0-4 at 1.0: the first in the tuner order wins.
+    table = dict(BEST_FIXED)
+    table[("dqn_7d_mode", "fixed", (("planner_frequency", 0.5),))] = ("0123456789", "01234", "01234")
+    t = paired.paired_vs_best_fixed(_best_fixed_ev(tmp_path, table))
+    r = t[t["tuner"] == "dqn_7d"].set_index("level")["reference"]
+    assert (r["non-uniform, 0 %"], r["non-uniform, 100 %"]) == ("fixed", "static_7d")
+
+
+def test_best_fixed_is_dv_when_dv_is_the_only_fixed_setting(eval_run):
+    ev = metrics.evaluation_rows(analysis.load([eval_run]))
+    t = paired.paired_vs_best_fixed(ev)
+    assert t.attrs["settings"] == ["fixed"] and set(t["reference"]) == {"fixed"}
+    dv = paired.paired_vs_dv(ev)
+    cols = ["scene", "level", "tuner", "n_pairs", "diff", "diff_lo", "diff_hi", "p_mcnemar"]
+    assert t[cols].equals(dv[cols])
+    assert list(t["reference_only"]) == list(dv["dv_only"])
+
+
 def test_a_preset_holding_the_defaults_is_not_dv(tmp_path):
     # static_2d found DV's values: compared with DV as a setting of its own, not merged.
     eps = []
@@ -144,3 +221,13 @@ def test_a_preset_holding_the_defaults_is_not_dv(tmp_path):
     assert set(d.loc[paired.dv_mask(d), "tuner"]) == {"fixed"}
     r = paired.paired_vs_dv(ev).set_index("tuner")
     assert (r.loc["static_2d", "tuner_only"], r.loc["static_2d", "dv_only"]) == (1, 0)
+    b = paired.paired_vs_best_fixed(ev).iloc[0]
+    assert (b["tuner"], b["reference"], b["reference_only"]) == ("dqn_7d", "static_2d", 2)
+
+
+def test_paired_vs_best_fixed_needs_a_fixed_setting_and_a_tuner(tmp_path):
+    ev = _best_fixed_ev(tmp_path)
+    with pytest.raises(ValueError, match="no tuner other than the fixed settings"):
+        paired.paired_vs_best_fixed(ev[ev["tuner_kind"] == "fixed"])
+    with pytest.raises(ValueError, match="no fixed setting"):
+        paired.paired_vs_best_fixed(ev[ev["tuner_kind"] != "fixed"])

@@ -4,10 +4,12 @@ from __future__ import annotations
 
 import pytest
 from conftest import (
+    EVAL_SUCCESS,
     eval_episodes,
     eval_errors,
     greedy_logs,
     layout_episodes,
+    make_episode,
     sweep_episodes,
     train_log,
     write_run,
@@ -25,6 +27,7 @@ FULL_FIGURES = [
     "fig8_navtuner",
     "dqn_training",
     "paired_vs_dv",
+    "paired_vs_best_fixed",
     "greedy_curves",
     "difficulty_success",
 ]
@@ -42,6 +45,7 @@ FULL_TABLES = [
     "fig8_navtuner",
     "dqn_training",
     "paired_vs_dv",
+    "paired_vs_best_fixed",
     "headroom",
     "greedy_curves",
     "difficulty_means",
@@ -51,16 +55,44 @@ FULL_TABLES = [
 ]
 
 
+# Beside the EVAL set (conftest), on its worlds, levels and seeds: a second training of
+# dqn_7d (dqn_7d_s1, with dqn_2d_scratch's successes) and a fixed preset static_7d
+# (d_LA 1.5) with maze 0: 0123, 0.5: 0123, 1.0: 01 and fixed's successes on sector.
+EXTRA_SUCCESS = {
+    ("maze", "dqn_7d_s1"): EVAL_SUCCESS[("maze", "dqn_2d_scratch")],
+    ("sector", "dqn_7d_s1"): EVAL_SUCCESS[("sector", "dqn_2d_scratch")],
+    ("maze", "static_7d"): {0.0: "0123", 0.5: "0123", 1.0: "01"},
+    ("sector", "static_7d"): EVAL_SUCCESS[("sector", "fixed")],
+}
+
+
+def extra_episodes():
+    out = []
+    for (world, tuner), levels in EXTRA_SUCCESS.items():
+        fixed = tuner == "static_7d"
+        for level, ok in levels.items():
+            for seed in range(4):
+                spec, result = make_episode(
+                    world=world, fraction=level, tuner=tuner, seed=seed, placement="nonuniform",
+                    kind="fixed" if fixed else None, params={"max_depth": 1.5} if fixed else None,
+                    outcome="success" if str(seed) in ok else "collision",
+                    placed=round(200 * level) - 2 * seed if level > 0 else 0,
+                )  # fmt: skip
+                out.append(({"world": world, "tuner": tuner}, spec, result))
+    return out
+
+
 @pytest.fixture(scope="module")
 def full(tmp_path_factory):
     root = tmp_path_factory.mktemp("full")
     ev = write_run(root / "eval", eval_episodes(), eval_errors())
     lay = write_run(root / "layout", layout_episodes())
     sw = write_run(root / "sweep", sweep_episodes())
+    extra = write_run(root / "extra", extra_episodes())
     value_selection.write(sw / "best_values.json", value_selection.build(analysis.load(sw)))
     train_log(ev / "models" / "dqn_7d" / "train_log.csv")
     greedy_logs(ev / "models" / "dqn_7d")
-    rep = report.build([ev, lay, sw], formats=("png", "pdf"))
+    rep = report.build([ev, lay, sw, extra], formats=("png", "pdf"))
     return rep, ev
 
 
@@ -76,7 +108,7 @@ def test_full_report_writes_every_file(full):
         assert {f"{stem}.csv", f"{stem}.md"} <= names, stem
     assert {"index.md", "index.html"} <= names
     assert rep.notes == []
-    assert rep.episodes == 73 + 8 + 40 and rep.errors == 1
+    assert rep.episodes == 73 + 8 + 40 + 48 and rep.errors == 1
     assert {p.name for p in rep.files} == names
 
 
@@ -149,3 +181,21 @@ def test_paired_headroom_and_greedy_numbers(full):
     assert h.loc["rho 0.75, 50 %", "best single"] == "d_LA 1.5"
     g = pd.read_csv(rep.out / "greedy_curves.csv").iloc[0]
     assert (g["peak SR (%)"], g["at rollout"], g["DV SR (%)"], g["best fixed SR (%)"]) == (60, 200, 40, 50)
+
+
+def test_best_fixed_numbers(full):
+    rep, _ = full
+    import pandas as pd
+
+    b = pd.read_csv(rep.out / "paired_vs_best_fixed.csv")
+    assert "static_7d" not in set(b["tuner"]) and "fixed" not in set(b["tuner"])
+    maze = b[(b["scene"] == "maze/layout0") & (b["tuner"] == "dqn_7d")].set_index("level")
+    # maze at 1.0: static_7d 01 beats fixed 0; pooled: static_7d 10 / 12 beats fixed 8 / 12
+    assert maze.loc["non-uniform, 100 %", "reference"] == "static_7d"
+    assert maze.loc["non-uniform, 0 %", "reference"] == "fixed"  # a tie goes to DV
+    r = maze.loc["all"]
+    assert (r["reference"], r["n_pairs"], r["tuner_only"], r["reference_only"]) == ("static_7d", 12, 1, 0)
+    assert set(b.loc[b["scene"] == "sector", "reference"]) == {"fixed"}  # the same outcomes
+    md = (rep.out / "index.md").read_text()
+    assert "## Paired comparison with the best fixed setting on shared seeds" in md
+    assert "Fixed settings considered: DV (egoTEB), static 7D." in md

@@ -34,10 +34,10 @@ def test_report_command_writes_files(tmp_path, capsys):
     out = tmp_path / "rep"
     code, stdout, _ = _run(["report", str(run), "--out", str(out)], capsys)
     assert code == 0
-    assert f"report: {out / 'index.html'} (73 episodes, 1 errors, 7 figures" in stdout
+    assert f"report: {out / 'index.html'} (73 episodes, 1 errors, 8 figures" in stdout
     assert "note: Table I" in stdout
     for stem in ("fig5_success_rate", "fig6_path_length", "fig7_time", "fig8_navtuner",
-                 "difficulty_success", "paired_vs_dv", "headline"):  # fmt: skip
+                 "difficulty_success", "paired_vs_dv", "paired_vs_best_fixed", "headline"):  # fmt: skip
         assert (out / f"{stem}.png").is_file() and not (out / f"{stem}.pdf").exists()
     assert (out / "index.md").is_file() and (out / "index.html").is_file()
 
