@@ -27,6 +27,7 @@ from analysis import (
     paired,
     style,
     tables,
+    training_seeds,
     value_selection,
 )
 from navtuner_cli.errors import NavTunerError
@@ -117,6 +118,7 @@ def build(
         ("Fig. 8", lambda: _fig8(ev)),
         ("Paired vs DV", lambda: _paired(ev)),
         ("Paired vs the best fixed setting", lambda: _paired_best_fixed(ev)),
+        ("Training seeds", lambda: _training_seeds(ev)),
         ("Headroom", lambda: _headroom(df)),
         ("Difficulty", lambda: _difficulty(ev)),
         ("DQN training", lambda: _training(run_dirs, rep.notes)),
@@ -389,6 +391,38 @@ def _paired_best_fixed(ev):
         tables=[Table("paired_vs_best_fixed", "Paired vs the best fixed setting", t, 3)],
     )
     return item, lambda: figures.paired_forest(t, reference="best fixed")
+
+
+_TRAINING_SEEDS_CAPTION = (
+    "A group is a preset X with its trainings X_s<k> on other training seeds, all evaluated "
+    "on the same problems. Per scene (pooled over its levels) and over all scenes "
+    f"('{training_seeds.ALL_SCENES}'): each training's SR and its paired diff from DV and "
+    "from the best fixed setting (`reference`: the one fixed setting with the highest SR "
+    "over that scope, as in the pooled rows of the best-fixed comparison), with 95 % "
+    "Bonett-Price intervals and exact McNemar p. The 'mean of k trainings' row averages the "
+    "k SRs and diffs; its interval is a t-interval over the k per-training diffs (df = k - "
+    "1), which holds the training-to-training variation. With k = 3 it is wide by "
+    "construction (t = 4.30 for 2 degrees of freedom, against 1.96). It is conditional on "
+    "these evaluation problems: every training ran the same ones, so their sampling is not "
+    "in it, and where the trainings agree it can be narrower than one training's own "
+    "interval. above_dv / above_ref: per training 'yes' when its diff is positive with "
+    "p < 0.05; in the mean row, how many trainings of the group are."
+)
+
+
+def _training_seeds(ev):
+    _require_eval(ev)
+    t = training_seeds.spread(ev)
+    found = training_seeds.groups(ev["tuner"].unique())
+    names = ", ".join(f"{g} ({', '.join(m)})" for g, m in found.items())
+    digits = _digits(t, 3, {"n_pairs": 0})
+    item = Item(
+        "training_seeds",
+        "Training seeds: the spread over trainings of one preset",
+        f"Groups: {names}. {_TRAINING_SEEDS_CAPTION}",
+        tables=[Table("training_seeds", "Training seeds", t, digits)],
+    )
+    return item, None
 
 
 def _headroom(df):

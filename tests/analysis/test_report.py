@@ -46,6 +46,7 @@ FULL_TABLES = [
     "dqn_training",
     "paired_vs_dv",
     "paired_vs_best_fixed",
+    "training_seeds",
     "headroom",
     "greedy_curves",
     "difficulty_means",
@@ -199,3 +200,16 @@ def test_best_fixed_numbers(full):
     md = (rep.out / "index.md").read_text()
     assert "## Paired comparison with the best fixed setting on shared seeds" in md
     assert "Fixed settings considered: DV (egoTEB), static 7D." in md
+
+
+def test_training_seed_numbers(full):
+    rep, _ = full
+    import pandas as pd
+
+    s = pd.read_csv(rep.out / "training_seeds.csv")
+    assert set(s["group"]) == {"dqn_7d"}
+    m = s[s["scene"] == "maze/layout0"].set_index("tuner")
+    # against DV (8 / 12 on maze): dqn_7d 11 / 12, dqn_7d_s1 10 / 12
+    assert list(m["diff_dv"]) == pytest.approx([3 / 12, 2 / 12, 2.5 / 12])
+    assert m.loc["mean of 2 trainings", "above_ref"] == "0 of 2"
+    assert "Groups: dqn_7d (dqn_7d, dqn_7d_s1)." in (rep.out / "index.md").read_text()
