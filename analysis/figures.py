@@ -1,8 +1,9 @@
 """The study's figures: DataFrames in, matplotlib Figures out (no files, no pyplot state).
 
 Fig. 4 best value vs rho; Fig. 5 SR vs obstacles placed with 95 % Wilson
-intervals, and dSR bars; Figs. 6 / 7 path length / traversal time over each
-method's successes and over the runs all methods completed; Fig. 8 SR and dSR
+intervals, and dSR dots; Figs. 6 / 7 path length / traversal time over each
+method's successes and over the runs all methods completed (Figs. 5-7: one row per
+scene, one column per tuner family, DV in every panel); Fig. 8 SR and dSR
 of egoTEB vs the NavTuner variants; DQN training curves.
 
 Functions taking episodes expect `metrics.evaluation_rows(df)` (a `scene`
@@ -86,77 +87,164 @@ def _frac(v: float) -> str:
     return f"{v:g}"
 
 
+# --- small multiples: one row per scene, one column per tuner family -------------------------
+
+DV = metrics.FIXED_PRESET  # the tuner drawn in every family panel, as the grey reference
+SMALL_WIDTH = 1.75  # [in] one family column: four fill the double-column text width
+SMALL_HEIGHT = 1.45  # [in] one scene row
+
+
+def family_columns(ev: pd.DataFrame) -> dict[str, list[str]]:
+    """{family: its tuners other than DV}, one entry per column of Figs. 5-7: the
+    families of `style.tuner_families` (by name, and by tuner kind where `ev` has it)
+    with a tuner other than DV in the data."""
+    kinds = {}
+    if "tuner_kind" in ev:
+        kinds = ev.drop_duplicates("tuner").set_index("tuner")["tuner_kind"].to_dict()
+    families = style.tuner_families(ev["tuner"].unique(), kinds)
+    out = {f: [t for t in ts if t != DV] for f, ts in families.items()}
+    return {f: ts for f, ts in out.items() if ts}
+
+
+def _grid_width(columns: int) -> float:
+    """Family columns fill the text width (two paper columns), wider beyond four."""
+    return max(SMALL_WIDTH * columns, style.PANEL_WIDTH * min(columns, style.MAX_PANEL_COLUMNS))
+
+
+def _column_legends(axes_top, families: dict, handles: dict, has_dv: bool) -> None:
+    """One legend above each family column, titled with the family, DV first."""
+    for ax, (family, tuners) in zip(axes_top, families.items(), strict=True):
+        names = ([DV] if has_dv else []) + [t for t in tuners if t in handles]
+        if not names:
+            continue
+        ax.legend([handles[t] for t in names], [style.tuner_label(t) for t in names],
+                  title=family, loc="lower center", bbox_to_anchor=(0.5, 1.02), ncol=1,
+                  handlelength=1.8, borderaxespad=0.0, title_fontsize=style.FONT)  # fmt: skip
+
+
+def _reference_line(ax, x, y, band=None):
+    """DV in a family panel: a grey line (with its interval as a grey band)."""
+    if band is not None:
+        ax.fill_between(x, band[0], band[1], color=style.REFERENCE_COLOR, alpha=0.18, lw=0)
+    (h,) = ax.plot(x, y, color=style.REFERENCE_COLOR, lw=1.6, marker="s", ms=2.5, zorder=1,
+                   label=style.tuner_label(DV))  # fmt: skip
+    return h
+
+
+def _single_level_xlim(ax, xs) -> None:
+    xs = np.asarray(xs, float)
+    xs = xs[np.isfinite(xs)]
+    if xs.size and xs.min() == xs.max():
+        half = 0.5 * max(abs(xs[0]), 20.0)
+        ax.set_xlim(xs[0] - half, xs[0] + half)
+
+
 # --- Fig. 5 -----------------------------------------------------------------------------------
 
 
 def success_rate(ev: pd.DataFrame):
-    """Fig. 5: top, SR vs obstacles placed per scene (one line per tuner, 95 % Wilson
-    intervals); bottom, dSR bars grouped by scene, one bar per tuner."""
+    """Fig. 5: SR vs obstacles placed with 95 % Wilson intervals, one row per scene and
+    one column per tuner family (`family_columns`), DV the grey line and band in every
+    panel; bottom row, dSR per scene as dots, one colour per tuner, DV the grey dash."""
     scenes = _scenes(ev)
     stats = tables.success_table(ev)
     delta = tables.delta_table(stats)
-    tuners = style.tuner_order(stats["tuner"].unique())
-    rows, cols = style.grid_shape(len(scenes))
+    families = family_columns(ev)
+    has_dv = DV in set(stats["tuner"])
+    if not families:
+        families = {style.FAMILIES[0]: []} if has_dv else {}
+    if not families:
+        raise ValueError("no tuner to draw")
+    cols = len(families)
     with style.rc_context():
-        fig = style.new_figure(
-            style.PANEL_WIDTH * cols, style.PANEL_HEIGHT * rows + 0.8 * style.PANEL_HEIGHT + 0.5
-        )
-        gs = fig.add_gridspec(rows + 1, cols, height_ratios=[1.0] * rows + [0.8])
+        fig = style.new_figure(_grid_width(cols), SMALL_HEIGHT * (len(scenes) + 1) + 1.2)
+        gs = fig.add_gridspec(len(scenes) + 1, cols, height_ratios=[1.0] * len(scenes) + [0.9])
         handles: dict[str, object] = {}
+        top = []
         for i, scene in enumerate(scenes):
-            ax = fig.add_subplot(gs[i // cols, i % cols])
             s = stats[stats["scene"] == scene]
-            present = [t for t in tuners if t in set(s["tuner"])]
-            xs = s["placed"].to_numpy(float)
-            lo, hi = (np.nanmin(xs), np.nanmax(xs)) if np.isfinite(xs).any() else (0.0, 0.0)
-            span = hi - lo if hi > lo else max(abs(hi), 20.0)
-            step = 0.02 * span  # dodge so the intervals of different tuners stay apart
-            for j, t in enumerate(present):
-                st = style.tuner_style(t)
-                c = s[s["tuner"] == t].sort_values("placed")
-                x = c["placed"].to_numpy(float) + (j - (len(present) - 1) / 2) * step
-                y = 100 * c["sr"].to_numpy(float)
-                err = 100 * np.vstack([c["sr"] - c["sr_lo"], c["sr_hi"] - c["sr"]])
-                h = ax.errorbar(
-                    x, y, yerr=err, color=st.color, marker=st.marker, linestyle=st.linestyle,
-                    capsize=0, elinewidth=0.6, label=st.label,
-                )  # fmt: skip
-                handles.setdefault(t, h)
-            if hi <= lo:
-                ax.set_xlim(lo - 0.5 * span, hi + 0.5 * span)
-            ax.set_title(metrics.scene_label(scene))
-            ax.set_ylim(-3, 103)
-            _xticks(ax, s.drop_duplicates("fraction"))
-            ax.set_xlabel("obstacles placed")
-            if i % cols == 0:
-                ax.set_ylabel("success rate (%)")
-        bar = fig.add_subplot(gs[rows, :])
-        _delta_bars(bar, delta, scenes, tuners)
-        order = [t for t in tuners if t in handles]
-        style.figure_legend(fig, [handles[t] for t in order], [style.tuner_label(t) for t in order])
+            for j, tuners in enumerate(families.values()):
+                ax = fig.add_subplot(gs[i, j])
+                if i == 0:
+                    top.append(ax)
+                _sr_panel(ax, s, tuners, handles)
+                ax.set_ylim(-3, 103)
+                _xticks(ax, s.drop_duplicates("fraction"))
+                _single_level_xlim(ax, s["placed"])
+                if j == 0:
+                    ax.set_ylabel(f"{metrics.scene_label(scene)}\nSR (%)")
+                else:
+                    ax.tick_params(labelleft=False)
+                if i == len(scenes) - 1:
+                    ax.set_xlabel("obstacles placed")
+        dsr = delta["dSR (%)"].to_numpy(float)
+        dsr_top = min(103.0, 1.15 * np.nanmax(dsr) + 3.0) if np.isfinite(dsr).any() else 103.0
+        for j, tuners in enumerate(families.values()):
+            ax = fig.add_subplot(gs[len(scenes), j])
+            _delta_dots(ax, delta, scenes, tuners, has_dv)
+            ax.set_ylim(-3, dsr_top)
+            if j == 0:
+                ax.set_ylabel("dSR (%)")
+            else:
+                ax.tick_params(labelleft=False)
+        _column_legends(top, families, handles, has_dv)
     return fig
 
 
-def _delta_bars(ax, delta: pd.DataFrame, scenes: list[str], tuners: list[str]) -> None:
-    width = 0.8 / max(1, len(tuners))
-    for j, t in enumerate(tuners):
+def _sr_panel(ax, s: pd.DataFrame, tuners: list[str], handles: dict) -> None:
+    """One scene x family panel of Fig. 5: DV's reference, then the family's lines."""
+    xs = s["placed"].to_numpy(float)
+    lo, hi = (np.nanmin(xs), np.nanmax(xs)) if np.isfinite(xs).any() else (0.0, 0.0)
+    span = hi - lo if hi > lo else max(abs(hi), 20.0)
+    dv = s[s["tuner"] == DV].sort_values("placed")
+    if len(dv):
+        h = _reference_line(ax, dv["placed"], 100 * dv["sr"], (100 * dv["sr_lo"], 100 * dv["sr_hi"]))
+        handles.setdefault(DV, h)
+    present = [t for t in tuners if t in set(s["tuner"])]
+    step = 0.025 * span  # dodge so the intervals of different tuners stay apart
+    for j, t in enumerate(present):
+        st = style.tuner_style(t)
+        c = s[s["tuner"] == t].sort_values("placed")
+        x = c["placed"].to_numpy(float) + (j - (len(present) - 1) / 2) * step
+        y = 100 * c["sr"].to_numpy(float)
+        err = 100 * np.vstack([c["sr"] - c["sr_lo"], c["sr_hi"] - c["sr"]])
+        h = ax.errorbar(
+            x, y, yerr=err, color=st.color, marker=st.marker, linestyle=st.linestyle,
+            capsize=0, elinewidth=0.6, label=st.label,
+        )  # fmt: skip
+        handles.setdefault(t, h)
+
+
+def _delta_dots(ax, delta: pd.DataFrame, scenes: list[str], tuners: list[str], has_dv: bool):
+    """dSR of one family per scene: a dot per tuner (dodged), DV a grey dash across."""
+    present = [t for t in tuners if t in set(delta["tuner"])]
+    width = 0.7 / max(1, len(present))
+    if has_dv:
+        d = delta[delta["tuner"] == DV].set_index("scene")
+        at = [(i, d.loc[s, "dSR (%)"]) for i, s in enumerate(scenes)
+              if s in d.index and np.isfinite(d.loc[s, "dSR (%)"])]  # fmt: skip
+        if at:
+            xs, ys = np.array(at, float).T
+            ax.hlines(ys, xs - 0.42, xs + 0.42, color=style.REFERENCE_COLOR, lw=2.0, zorder=1)
+    for j, t in enumerate(present):
         st = style.tuner_style(t)
         d = delta[delta["tuner"] == t].set_index("scene")
         xs, ys = [], []
         for i, scene in enumerate(scenes):
             if scene in d.index and np.isfinite(d.loc[scene, "dSR (%)"]):
-                xs.append(i + (j - (len(tuners) - 1) / 2) * width)
+                xs.append(i + (j - (len(present) - 1) / 2) * width)
                 ys.append(d.loc[scene, "dSR (%)"])
         if xs:
-            ax.bar(xs, ys, width=width * 0.92, color=st.color, label=st.label)
+            ax.plot(xs, ys, linestyle="none", marker=st.marker, color=st.color, ms=3.5,
+                    label=st.label)  # fmt: skip
     for i, scene in enumerate(scenes):
         if not np.isfinite(delta.loc[delta["scene"] == scene, "dSR (%)"]).any():
-            ax.text(i, 0.0, "one level: no dSR", ha="center", va="bottom", color="0.4")
-    ax.set_xticks(range(len(scenes)), [metrics.scene_label(s) for s in scenes])
-    ax.set_ylabel("dSR (%)")
+            ax.text(i, 0.5, "one level:\nno dSR", ha="center", va="center", color="0.4",
+                    fontsize=style.FONT_MIN, transform=ax.get_xaxis_transform())  # fmt: skip
+    ax.set_xticks(range(len(scenes)), [metrics.scene_short(s) for s in scenes])
     ax.set_xlim(-0.5, len(scenes) - 0.5)
     ax.grid(axis="x", visible=False)
-    ax.set_title("SR difference between best and worst obstacle level")
+    ax.set_title("dSR: best - worst level", fontsize=style.FONT_MIN)
 
 
 # --- Figs. 6 and 7 ----------------------------------------------------------------------------
@@ -165,8 +253,10 @@ _METRIC_LABEL = {"path_length": "path length (m)", "time": "traversal time (s)"}
 
 
 def path_metric(ev: pd.DataFrame, metric: str = "path_length"):
-    """Figs. 6 / 7: `metric` vs obstacles placed; top rows over each method's successes,
-    bottom rows over the runs that every method of the scene completed."""
+    """Figs. 6 / 7: `metric` vs obstacles placed, one row per scene and one column per
+    tuner family (`family_columns`), DV the grey line in every panel; top block over
+    each method's successes, bottom block over the runs every method of the scene
+    completed."""
     if metric not in _METRIC_LABEL:
         raise ValueError(f"metric must be one of {sorted(_METRIC_LABEL)}")
     scenes = _scenes(ev)
@@ -185,49 +275,58 @@ def path_metric(ev: pd.DataFrame, metric: str = "path_length"):
         )
     if stats[metric].notna().sum() == 0:
         raise ValueError("no successful episodes")
-    tuners = style.tuner_order(stats["tuner"].unique())
-    rows, cols = style.grid_shape(len(scenes))
+    families = family_columns(ev) or {style.FAMILIES[0]: []}
+    has_dv = DV in set(stats["tuner"])
+    cols = len(families)
     with style.rc_context():
-        fig = style.new_figure(style.PANEL_WIDTH * cols, 2 * style.PANEL_HEIGHT * rows + 0.6)
-        parts = fig.subfigures(2, 1)
+        fig = style.new_figure(_grid_width(cols), 2 * SMALL_HEIGHT * len(scenes) + 1.6)
+        parts = fig.subfigures(2, 1, height_ratios=[len(scenes) + 0.9, len(scenes) + 0.2])
         handles: dict[str, object] = {}
+        top = []
         sections = (
             (stats, "Over the successful runs of each method"),
             (common_stats, "Over the runs that all methods completed (same world, level, seed)"),
         )
-        for sub, (data, heading) in zip(parts, sections, strict=True):
+        for k, (sub, (data, heading)) in enumerate(zip(parts, sections, strict=True)):
             sub.suptitle(heading, fontweight="bold")
-            axes = sub.subplots(rows, cols, squeeze=False)
+            axes = sub.subplots(len(scenes), cols, squeeze=False, sharey="row")
             for i, scene in enumerate(scenes):
-                ax = axes[i // cols, i % cols]
                 s = data[data["scene"] == scene] if len(data) else data
-                for t in tuners:
-                    c = s[s["tuner"] == t].sort_values("placed") if len(s) else s
-                    if c.empty or c[metric].notna().sum() == 0:
-                        continue
-                    st = style.tuner_style(t)
-                    (h,) = ax.plot(
-                        c["placed"], c[metric], color=st.color, marker=st.marker,
-                        linestyle=st.linestyle, label=st.label,
-                    )  # fmt: skip
-                    handles.setdefault(t, h)
-                if s.empty or s[metric].notna().sum() == 0:
-                    ax.text(0.5, 0.5, "no run completed by all", transform=ax.transAxes,
-                            ha="center", va="center", color="0.4")  # fmt: skip
-                ax.set_title(metrics.scene_label(scene))
                 lv = levels[levels["scene"] == scene]
-                _xticks(ax, lv)
-                if len(lv) == 1 and np.isfinite(lv["placed"]).all():
-                    x0 = float(lv["placed"].iloc[0])
-                    ax.set_xlim(x0 - max(abs(x0), 20.0) * 0.5, x0 + max(abs(x0), 20.0) * 0.5)
-                ax.set_xlabel("obstacles placed")
-                if i % cols == 0:
-                    ax.set_ylabel(_METRIC_LABEL[metric])
-            for ax in axes.flat[len(scenes) :]:
-                ax.set_visible(False)
-        order = [t for t in tuners if t in handles]
-        style.figure_legend(fig, [handles[t] for t in order], [style.tuner_label(t) for t in order])
+                for j, tuners in enumerate(families.values()):
+                    ax = axes[i, j]
+                    if k == 0 and i == 0:
+                        top.append(ax)
+                    _metric_panel(ax, s, tuners, metric, handles)
+                    _xticks(ax, lv)
+                    _single_level_xlim(ax, lv["placed"])
+                    if j == 0:
+                        ax.set_ylabel(f"{metrics.scene_label(scene)}\n{_METRIC_LABEL[metric]}")
+                    if i == len(scenes) - 1:
+                        ax.set_xlabel("obstacles placed")
+        _column_legends(top, families, handles, has_dv)
     return fig
+
+
+def _metric_panel(ax, s: pd.DataFrame, tuners: list[str], metric: str, handles: dict) -> None:
+    """One scene x family panel of Figs. 6 / 7: DV's reference, then the family's lines."""
+    if s.empty or s[metric].notna().sum() == 0:
+        ax.text(0.5, 0.5, "no run completed\nby all", transform=ax.transAxes,
+                ha="center", va="center", color="0.4")  # fmt: skip
+        return
+    dv = s[s["tuner"] == DV].sort_values("placed")
+    if dv[metric].notna().any():
+        handles.setdefault(DV, _reference_line(ax, dv["placed"], dv[metric]))
+    for t in tuners:
+        c = s[s["tuner"] == t].sort_values("placed")
+        if c.empty or c[metric].notna().sum() == 0:
+            continue
+        st = style.tuner_style(t)
+        (h,) = ax.plot(
+            c["placed"], c[metric], color=st.color, marker=st.marker,
+            linestyle=st.linestyle, label=st.label,
+        )  # fmt: skip
+        handles.setdefault(t, h)
 
 
 def common_table(ev: pd.DataFrame) -> pd.DataFrame:

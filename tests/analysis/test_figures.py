@@ -5,7 +5,7 @@ from __future__ import annotations
 import matplotlib
 import numpy as np
 import pytest
-from conftest import train_log
+from conftest import make_episode, train_log, write_run
 
 import analysis
 from analysis import figures, loading, metrics, style, value_selection
@@ -29,22 +29,40 @@ def _fonts_ok(fig):
     return min(sizes) >= style.FONT_MIN
 
 
+def _dv_line(ax):
+    (line,) = [ln for ln in ax.lines if ln.get_color() == style.REFERENCE_COLOR]
+    return line
+
+
 def test_success_rate_panels_lines_and_values(ev):
     fig = figures.success_rate(ev)
     axes = _visible(fig)
-    assert len(axes) == 3  # maze, sector, dSR bars
-    maze, sector, bars = axes
-    assert maze.get_title() == "Maze" and sector.get_title() == "Sector"
-    assert [len(ax.lines) for ax in (maze, sector)] == [3, 3]
-    by_label = {c.get_label(): c for c in maze.containers}
-    line = by_label["DV (egoTEB)"].lines[0]
-    assert list(line.get_ydata()) == pytest.approx([100.0, 75.0, 25.0])
-    assert np.mean(line.get_xdata()) == pytest.approx((0 + 97 + 197) / 3, abs=5)
-    assert line.get_color() == style.tuner_color("fixed")
-    heights = sorted(round(p.get_height()) for p in bars.patches)
-    assert heights == [25, 25, 25, 50, 50, 75]  # dSR per world and tuner
-    legend = fig.legends[0]
-    assert [t.get_text() for t in legend.get_texts()] == ["DV (egoTEB)", "2D-DQN scratch", "7D-DQN"]
+    # rows maze, sector, dSR; columns 2D DQN, 7D DQN (fixed settings hold DV alone: no column)
+    assert len(axes) == 6
+    maze2d, maze7d, sector2d, sector7d, dsr2d, dsr7d = axes
+    assert maze2d.get_ylabel() == "Maze\nSR (%)" and sector2d.get_ylabel() == "Sector\nSR (%)"
+    assert [len(ax.lines) for ax in (maze2d, maze7d, sector2d, sector7d)] == [2, 2, 2, 2]
+    for ax in (maze2d, maze7d):  # DV, grey, in every panel
+        assert list(_dv_line(ax).get_ydata()) == pytest.approx([100.0, 75.0, 25.0])
+    for ax in (sector2d, sector7d):
+        assert list(_dv_line(ax).get_ydata()) == pytest.approx([75.0, 50.0, 50.0])
+    assert np.mean(_dv_line(maze2d).get_xdata()) == pytest.approx((0 + 97 + 197) / 3)
+    (scratch,) = maze2d.containers
+    assert scratch.get_label() == "2D-DQN scratch"
+    assert list(scratch.lines[0].get_ydata()) == pytest.approx([100.0, 100.0, 50.0])
+    assert scratch.lines[0].get_color() == style.tuner_color("dqn_2d_scratch")
+    assert len(maze2d.collections) >= 1  # DV's Wilson band
+    # dSR: dots per family, DV a grey dash per scene
+    assert list(dsr2d.lines[0].get_ydata()) == pytest.approx([50.0, 50.0])
+    assert list(dsr7d.lines[0].get_ydata()) == pytest.approx([25.0, 25.0])
+    (dashes,) = [c for c in dsr7d.collections if c.get_segments()]
+    assert [seg[0][1] for seg in dashes.get_segments()] == pytest.approx([75.0, 25.0])
+    assert [t.get_text() for t in dsr2d.get_xticklabels()] == ["M", "S"]
+    legends = [maze2d.get_legend(), maze7d.get_legend()]
+    assert [lg.get_title().get_text() for lg in legends] == ["2D DQN", "7D DQN"]
+    assert [t.get_text() for t in legends[0].get_texts()] == ["DV (egoTEB)", "2D-DQN scratch"]
+    assert [t.get_text() for t in legends[1].get_texts()] == ["DV (egoTEB)", "7D-DQN"]
+    assert all(ax.get_legend() is None for ax in axes[2:])  # one legend per column
     w, _ = fig.get_size_inches()
     assert w == pytest.approx(2 * style.PANEL_WIDTH)
     assert _fonts_ok(fig)
@@ -53,28 +71,85 @@ def test_success_rate_panels_lines_and_values(ev):
 def test_success_rate_splits_layouts(eval_run, layout_run):
     ev = metrics.evaluation_rows(analysis.load([eval_run, layout_run]))
     fig = figures.success_rate(ev)
-    titles = [ax.get_title() for ax in _visible(fig)]
-    assert titles[:3] == ["Maze (layout 0)", "Maze (layout 1)", "Sector"]
-    assert len(_visible(fig)) == 4
-    assert len(_visible(fig)[1].lines) == 2  # only fixed and dqn_7d ran layout 1
+    labels = [ax.get_ylabel() for ax in _visible(fig)]
+    assert labels[0:5:2] == ["Maze (layout 0)\nSR (%)", "Maze (layout 1)\nSR (%)", "Sector\nSR (%)"]
+    assert len(_visible(fig)) == 8  # 3 scenes + dSR, 2 families
+    layout1_2d, layout1_7d = _visible(fig)[2:4]
+    assert (len(layout1_2d.lines), len(layout1_7d.lines)) == (1, 2)  # dqn_2d_scratch never ran it
+    assert "one level:\nno dSR" in [t.get_text() for t in _visible(fig)[6].texts]
+
+
+def _family_ev(tmp_path):
+    """Maze, levels 0 / 1, seeds 0-1: every tuner of the study's evaluation succeeds on
+    seed 0 only, DV on both seeds."""
+    tuners = {
+        "fixed": None, "static_7d": "fixed", "static_2d": "fixed", "dqn_7d_mode": "fixed",
+        "dqn_7d_s1_mode": "fixed", "dqn_7d_s2_mode": "fixed", "oracle": None,
+        "classifier_linear": "classifier", "classifier_mlp": "classifier",
+        "classifier_cnn": "classifier", "regressor_linear": "regressor",
+        "regressor_mlp": "regressor", "regressor_cnn": "regressor", "dqn_2d_scratch": None,
+        "dqn_2d_warm": None, "dqn_2d_long": None, "dqn_2d_long_s1": None,
+        "dqn_2d_long_s2": None, "dqn_7d": None, "dqn_7d_s1": None, "dqn_7d_s2": None,
+    }  # fmt: skip
+    eps = []
+    for t, kind in tuners.items():
+        params = {"max_depth": 1.5} if kind == "fixed" else {}
+        for level in (0.0, 1.0):
+            for seed in range(2):
+                ok = seed == 0 or t == "fixed"
+                spec, result = make_episode(fraction=level, tuner=t, kind=kind, params=params,
+                                            seed=seed, outcome="success" if ok else "collision",
+                                            placement="nonuniform", placed=round(200 * level))  # fmt: skip
+                eps.append(({"tuner": t}, spec, result))
+    return metrics.evaluation_rows(analysis.load([write_run(tmp_path / "fam", eps)])), tuners
+
+
+def test_families_are_columns_with_dv_in_each(tmp_path):
+    ev, tuners = _family_ev(tmp_path)
+    assert len(set(ev["tuner"])) == 21
+    columns = figures.family_columns(ev)
+    assert list(columns) == ["fixed settings", "oracle + supervised", "2D DQN", "7D DQN"]
+    assert columns["fixed settings"] == ["static_7d", "static_2d", "dqn_7d_mode",
+                                         "dqn_7d_s1_mode", "dqn_7d_s2_mode"]  # fmt: skip
+    assert columns["7D DQN"] == ["dqn_7d", "dqn_7d_s1", "dqn_7d_s2"]
+    for fig in (figures.success_rate(ev), figures.path_metric(ev, "path_length")):
+        top = [ax for ax in _visible(fig) if ax.get_legend() is not None]
+        assert [ax.get_legend().get_title().get_text() for ax in top] == list(columns)
+        for ax, (family, members) in zip(top, columns.items(), strict=True):
+            texts = [t.get_text() for t in ax.get_legend().get_texts()]
+            assert texts == ["DV (egoTEB)", *[style.tuner_label(m) for m in members]], family
+            assert len(members) <= 7
+            colors = [style.tuner_color(m) for m in members]
+            assert len(set(colors)) == len(colors) and style.REFERENCE_COLOR not in colors
+        assert _fonts_ok(fig)
+    fig = figures.success_rate(ev)
+    (static7d,) = [c for c in _visible(fig)[0].containers if c.get_label() == "static 7D"]
+    assert list(static7d.lines[0].get_ydata()) == pytest.approx([50.0, 50.0])
+    assert list(_dv_line(_visible(fig)[3]).get_ydata()) == pytest.approx([100.0, 100.0])
+    # A family with no tuner in the data gets no column.
+    only = ev[ev["tuner"].isin(["fixed", "dqn_7d", "dqn_7d_s1"])]
+    assert list(figures.family_columns(only)) == ["7D DQN"]
+    assert len(_visible(figures.success_rate(only))) == 2  # one scene + dSR
 
 
 def test_path_metric_rows(ev):
     fig = figures.path_metric(ev, "path_length")
     axes = _visible(fig)
-    assert len(axes) == 4  # 2 worlds x (own successes, common successes)
-    assert all(len(ax.lines) == 3 for ax in axes)
-    own_maze, _, common_maze, common_sector = axes
-    fixed = [ln for ln in own_maze.lines if ln.get_label() == "DV (egoTEB)"][0]
-    assert list(fixed.get_ydata()) == pytest.approx([11.5, 16.0, 20.0])
-    dqn7 = [ln for ln in own_maze.lines if ln.get_label() == "7D-DQN"][0]
+    assert len(axes) == 8  # (own, common successes) x 2 scenes x 2 families
+    own_maze2d, own_maze7d = axes[0], axes[1]
+    common_maze7d, common_sector7d = axes[5], axes[7]
+    assert all(len(ax.lines) == 2 for ax in axes)  # DV and the family's one tuner
+    assert list(_dv_line(own_maze2d).get_ydata()) == pytest.approx([11.5, 16.0, 20.0])
+    dqn7 = [ln for ln in own_maze7d.lines if ln.get_label() == "7D-DQN"][0]
     assert dqn7.get_ydata()[-1] == pytest.approx(70 / 3)
-    dqn7c = [ln for ln in common_maze.lines if ln.get_label() == "7D-DQN"][0]
+    dqn7c = [ln for ln in common_maze7d.lines if ln.get_label() == "7D-DQN"][0]
     assert list(dqn7c.get_ydata()) == pytest.approx([13.5, 18.0, 22.0])
     time = figures.path_metric(ev, "time")
-    t7 = [ln for ln in _visible(time)[3].lines if ln.get_label() == "7D-DQN"][0]
+    t7 = [ln for ln in _visible(time)[7].lines if ln.get_label() == "7D-DQN"][0]
     assert t7.get_ydata()[-1] == pytest.approx(46.0)  # sector, seed 1 only: 2 * 23 m
-    assert "path length (m)" in own_maze.get_ylabel()
+    assert axes[6].get_ylabel() == "Sector\npath length (m)"  # the row's first column only
+    assert common_sector7d.get_ylabel() == ""
+    assert own_maze2d.get_ylabel() == "Maze\npath length (m)"
     assert _fonts_ok(fig)
     with pytest.raises(ValueError):
         figures.path_metric(ev, "energy")
