@@ -22,3 +22,6 @@ OBSERVATIONS = ("egocircle", "scan")  # tuner.observation
 
 # The six supervised presets the paper trains: classifier / regressor x linear, mlp, cnn.
 SUPERVISED_PRESETS = tuple(f"{k}_{a}" for k, a in product(SUPERVISED_KINDS, ARCHS))
+
+# The scales of the whole study: `navtuner reproduce --scale`, conf/reproduce/<scale>.yaml.
+SCALES = ("smoke", "quick", "paper")

@@ -3,12 +3,17 @@
 from __future__ import annotations
 
 import json
+from enum import Enum
 from pathlib import Path
 from typing import Annotated
 
 import typer
 
 from navtuner_cli.errors import NavTunerError
+from navtuner_cli.vocab import SCALES
+
+# --scale's choices, listed in --help and checked before anything runs.
+Scale = Enum("Scale", {s: s for s in SCALES}, type=str)
 
 
 def register(app: typer.Typer) -> None:
@@ -28,14 +33,14 @@ def reproduce(
         ),
     ] = None,
     scale: Annotated[
-        str,
+        Scale,
         typer.Option(
             "--scale",
             "-s",
             help="smoke (minutes, checks every stage), quick (under an hour on 2 cores) or "
             "paper (the paper's training counts, >= 200 / 50 paired seeds per cell).",
         ),
-    ] = "smoke",  # fmt: skip
+    ] = Scale.smoke,  # fmt: skip
     out: Annotated[
         Path | None,
         typer.Option(
@@ -90,6 +95,7 @@ def reproduce(
     from navtuner_cli.commands import recorded_command, resumable
     from navtuner_cli.pipelines import study as R
 
+    scale = Scale(scale).value  # the plain name, as the study records it
     try:
         sizes = tuple(int(x) for x in workers.split(",") if x.strip())
         if not sizes or min(sizes) < 1:

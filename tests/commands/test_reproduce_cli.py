@@ -157,7 +157,6 @@ def test_text_plan_names_every_stage(tmp_path, capsys):
 @pytest.mark.parametrize(
     "argv, message",
     [
-        (["--scale", "huge", "--plan"], "unknown scale 'huge'"),
         (["--json"], "--json goes with --plan"),
         (["--plan", "executor.n_jobs=-1"], "executor.n_jobs"),
         (["--plan", "tuner=fixed"], "reproduce sets tuner itself"),
@@ -177,6 +176,15 @@ def test_refused_inputs_exit_2_with_one_line(argv, message, tmp_path, capsys):
     lines = err.strip().splitlines()
     assert len(lines) == 1 and message in lines[0], err
     assert not out.exists()
+
+
+def test_the_scale_is_a_choice_listed_in_help_and_checked_before_anything(tmp_path, capsys):
+    code, out, _ = _run(["reproduce", "--help"], capsys)
+    assert code == 0 and "|".join(R.SCALES) in out
+    study = tmp_path / "study"
+    code, out, err = _run(["reproduce", "--scale", "huge", "--out", str(study), "--plan"], capsys)
+    assert code == 2 and out == "" and not study.exists()
+    assert "'huge' is not one of 'smoke', 'quick', 'paper'" in " ".join(err.replace("│", " ").split())
 
 
 def test_a_folder_of_another_scale_or_not_a_study_is_refused(tmp_path, capsys):

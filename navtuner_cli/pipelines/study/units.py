@@ -7,9 +7,8 @@ from pathlib import Path
 
 from navtuner_cli.errors import NavTunerError
 from navtuner_cli.runfolder import STUDY_STATE_FILE as STATE_FILE  # noqa: F401 - re-exported
-from navtuner_cli.vocab import LEARNED_KINDS, MADE_BY_STUDY_KINDS
+from navtuner_cli.vocab import LEARNED_KINDS, MADE_BY_STUDY_KINDS, SCALES
 
-SCALES = ("smoke", "quick", "paper")
 STAGES = ("collect", "supervised", "dqn", "baselines", "evaluate", "report")
 RATES_FILE = "rates.yaml"  # conf/reproduce/rates.yaml: reference rates, when nothing is measured
 WORKERS = (4, 8, 16, 32)  # the cluster sizes --plan projects by default
