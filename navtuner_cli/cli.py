@@ -20,7 +20,12 @@ from navtuner_cli.errors import Interrupted, NavTunerError
 
 class _Group(TyperGroup):
     """Root group: a user error anywhere below is one line on stderr and exit code 2;
-    Ctrl-C is one line and exit code 130 (commands say how to resume: `commands.resumable`)."""
+    Ctrl-C is one line and exit code 130 (commands say how to resume: `commands.resumable`).
+    Every help text below it keeps its brackets (`keep_brackets`)."""
+
+    def __init__(self, *a, **kw):
+        super().__init__(*a, **kw)
+        keep_brackets(self)
 
     def main(self, args=None, *a, **kw):
         self._argv = list(sys.argv[1:] if args is None else args)
@@ -37,6 +42,21 @@ class _Group(TyperGroup):
         except KeyboardInterrupt:
             typer.echo("interrupted", err=True)
             raise typer.Exit(Interrupted.exit_code) from None
+
+
+def keep_brackets(command) -> None:
+    """Escape the help texts of `command` and of every command below it, so that rich
+    prints `static.worlds=[maze]` or `[dots per inch]` as written instead of taking the
+    brackets for markup and dropping them."""
+    from rich.markup import escape
+
+    for obj in (command, *command.params):
+        for attr in ("help", "short_help", "epilog"):
+            text = getattr(obj, attr, None)
+            if isinstance(text, str):
+                setattr(obj, attr, escape(text))
+    for sub in getattr(command, "commands", {}).values():
+        keep_brackets(sub)
 
 
 app = typer.Typer(

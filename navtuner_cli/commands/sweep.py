@@ -24,8 +24,8 @@ def sweep(
         list[str] | None,
         typer.Argument(
             help="Hydra overrides, e.g. sweep.name=demo sweep.seeds=20 executor.n_jobs=2 "
-            "experiment=smoke, and the grid: 'sweep.axes={world: \\[maze], "
-            "obstacles.fraction: \\[0, 0.5]}'."
+            "experiment=smoke, and the grid: 'sweep.axes={world: [maze], "
+            "obstacles.fraction: [0, 0.5]}'."
         ),
     ] = None,
     multirun: Annotated[
