@@ -7,7 +7,8 @@ unknown key or a wrong type fails with a one-line `NavTunerError` naming it.
 Every value's type and range is then checked against one table, `RULES` (one
 entry per schema field; a test keeps the two in step), whenever a config is
 composed and whenever an episode spec is made from one: the same check for
-every command and for every cell of a sweep, before anything is written.
+every command and for every cell of a sweep, before anything is written. Each
+rule also says what its value means and its unit.
 """
 
 from __future__ import annotations
@@ -290,7 +291,8 @@ def error_line(exc: BaseException) -> str:
 class Rule:
     """What one config value may be: its type, a range or a set of choices, and
     whether null is allowed. `check` adds a semantic test the table cannot say
-    (it raises NavTunerError); `items` is the rule of each element of a list."""
+    (it raises NavTunerError); `items` is the rule of each element of a list.
+    `doc` and `unit` say what the value means (`navtuner config describe`)."""
 
     kind: str  # int | float | bool | str | list | dict | any
     lo: float | None = None
@@ -303,6 +305,19 @@ class Rule:
     nonempty: bool = False
     items: Rule | None = None
     check: Callable[[str, Any], None] | None = None
+    doc: str = ""
+    unit: str = ""
+
+    def about(self, doc: str, unit: str = "") -> Rule:
+        """This rule with what its value means and its unit ("" for none)."""
+        return dataclasses.replace(self, doc=doc, unit=unit)
+
+    def type_name(self) -> str:
+        """The value's type as a reader writes it: "int", "float or null", "list of str"."""
+        name = self.kind
+        if self.kind == "list" and self.items is not None:
+            name = f"list of {self.items.type_name()}"
+        return name + (" or null" if self.null else "")
 
     def describe(self) -> str:
         if self.choices:
@@ -418,12 +433,24 @@ def _fractions(key: str, value) -> None:
 
 def _tunable_rules() -> dict[str, Rule]:
     """The planner's 7 tunable parameters: within the span of their bins, as every
-    tuner's values are (`params.validate`)."""
+    tuner's values are (`params.validate`); units from `params.UNITS`."""
     from navtuner_cli import params as P
 
+    what = {
+        "max_depth": "egocircle radius and local look-ahead",
+        "planner_frequency": "global replanning rate",
+        "selection_cost_hysteresis": "cost factor of the followed candidate",
+        "switching_blocking_period": "least time between two switches of candidate class",
+        "selection_prefer_initial_plan": "cost factor of the global-plan class",
+        "inflation_dist": "range of the optimiser's soft obstacle penalty",
+        "feasibility_check_no_poses": "poses of the chosen band checked for collision",
+    }
     return {
         f"planner.{n}": (Int if n == "feasibility_check_no_poses" else Real)(
             min(P.BINS[n]), max(P.BINS[n])
+        ).about(
+            f"{P.SYMBOLS[n]}, tunable: {what[n]}; bins " + ", ".join(f"{b:g}" for b in P.BINS[n]),
+            P.UNITS[n],
         )
         for n in P.NAMES
     }
@@ -435,50 +462,67 @@ def _world_rules() -> dict[str, Rule]:
 
     rho = OneOf(*RHO_VALUES, kind="float")
     return {
-        "seed": Int(0),
-        "world.name": Rule("str", nonempty=True),
-        "world.layout": Int(0),
-        "world.size": POS,
-        "world.block": POS,
-        "world.maze_cells": COUNT,
-        "world.holes": Real(0.0, 1.0, null=True),
-        "world.max_obstacles": Int(0),
-        "world.data": TEXT,
-        "world.resolution": Real(gt=0.0, hi=1.0),
-        "obstacles.count": Int(0, null=True),
-        "obstacles.fraction": FRACTION,
-        "obstacles.rho": rho,
-        "obstacles.placement": OneOf("uniform", "nonuniform"),
-        "obstacles.regions": COUNT,
-        "obstacles.types": Rule("list", nonempty=True, items=OneOf(*OBSTACLE_TYPES)),
-        "obstacles.strict": FLAG,
-        "obstacles.max_tries": COUNT,
-        "obstacles.clearance": NONNEG,
+        "seed": Int(0).about("the episode's seed: obstacles, start and goal"),
+        "world.name": Rule("str", nonempty=True).about(
+            "the world, recorded in results (set by the world preset)"
+        ),
+        "world.layout": Int(0).about("maze wall configuration; 0 is the training maze"),
+        "world.size": POS.about("maze side", "m"),
+        "world.block": POS.about("wall block side", "m"),
+        "world.maze_cells": COUNT.about("maze cells per side before upsampling to blocks"),
+        "world.holes": Real(0.0, 1.0, null=True).about(
+            "share of the interior wall blocks removed; null: from obstacles.rho"
+        ),
+        "world.max_obstacles": Int(0).about("the world's 100 % obstacle quantity"),
+        "world.data": TEXT.about("data file of a fixed world (conf/world/data); empty: the maze"),
+        "world.resolution": Real(gt=0.0, hi=1.0).about("occupancy grid and costmap cell", "m"),
+        "obstacles.count": Int(0, null=True).about(
+            "exact number of obstacles; null: obstacles.fraction"
+        ),
+        "obstacles.fraction": FRACTION.about("obstacle quantity, a share of world.max_obstacles"),
+        "obstacles.rho": rho.about("least distance between obstacles (uniform placement)", "m"),
+        "obstacles.placement": OneOf("uniform", "nonuniform").about(
+            "uniform: one rho everywhere; nonuniform: a rho drawn per region"
+        ),
+        "obstacles.regions": COUNT.about("nonuniform: regions per side (5: 5 x 5)"),
+        "obstacles.types": Rule("list", nonempty=True, items=OneOf(*OBSTACLE_TYPES)).about(
+            "obstacle shapes, one drawn per obstacle"
+        ),
+        "obstacles.strict": FLAG.about("too few obstacles placed is an error, not a shortfall"),
+        "obstacles.max_tries": COUNT.about("rejection-sampling budget (per region if nonuniform)"),
+        "obstacles.clearance": NONNEG.about("keep-out radius around start and goal", "m"),
     }
 
 
 def _robot_rules() -> dict[str, Rule]:
     """Rules of the robot and its depth sensor."""
     return {
-        "robot.mode": OneOf("kinematic", "dynamic"),
-        "robot.radius": POS,
-        "robot.height": POS,
-        "robot.max_v": POS,
-        "robot.min_v": Real(hi=0.0),
-        "robot.max_w": POS,
-        "robot.acc_v": POS,
-        "robot.acc_w": POS,
-        "robot.dt": Real(gt=0.0, hi=0.2),  # at most one local planning period
-        "robot.sensor_height": POS,
-        "robot.wheel_radius": POS,
-        "robot.wheel_separation": POS,
-        "robot.mass": POS,
-        "sensor.fov_deg": Real(gt=0.0, hi=360.0),
-        "sensor.rays": COUNT,
-        "sensor.range_min": NONNEG,
-        "sensor.range_max": POS,
-        "sensor.clip": POS,
-        "sensor.raycast": OneOf("compiled", "pybullet"),
+        "robot.mode": OneOf("kinematic", "dynamic").about(
+            "kinematic: unicycle kinematics; dynamic: pybullet physics on driven wheels"
+        ),
+        "robot.radius": POS.about("footprint radius (Kobuki)", "m"),
+        "robot.height": POS.about("body height", "m"),
+        "robot.max_v": POS.about("forward speed limit", "m/s"),
+        "robot.min_v": Real(hi=0.0).about("reverse speed limit", "m/s"),
+        "robot.max_w": POS.about("turn rate limit", "rad/s"),
+        "robot.acc_v": POS.about("linear acceleration limit", "m/s^2"),
+        "robot.acc_w": POS.about("angular acceleration limit", "rad/s^2"),
+        "robot.dt": Real(gt=0.0, hi=0.2).about(  # at most one local planning period
+            "integration step, at most one local planning period", "s"
+        ),
+        "robot.sensor_height": POS.about("depth sensor height above the floor", "m"),
+        "robot.wheel_radius": POS.about("dynamic mode: wheel radius", "m"),
+        "robot.wheel_separation": POS.about("dynamic mode: distance between the wheels", "m"),
+        "robot.mass": POS.about("dynamic mode: the whole robot", "kg"),
+        "sensor.fov_deg": Real(gt=0.0, hi=360.0).about("horizontal field of view", "deg"),
+        "sensor.rays": COUNT.about("columns of the depth scan"),
+        "sensor.range_min": NONNEG.about("nearest distance sensed", "m"),
+        "sensor.range_max": POS.about("usable range; a ray without a return reads range_max + 1", "m"),
+        "sensor.clip": POS.about("hard clip of the sensor", "m"),
+        "sensor.raycast": OneOf("compiled", "pybullet").about(
+            "compiled: planar rays against the solids' footprints; pybullet: its ray test on "
+            "the world mesh (about 10x slower)"
+        ),
     }
 
 
@@ -486,35 +530,60 @@ def _planner_rules() -> dict[str, Rule]:
     """Rules of the navigation stack."""
     return {
         **_tunable_rules(),
-        "planner.min_obstacle_dist": NONNEG,
-        "planner.local_rate": POS,
-        "planner.egocircle_bins": Int(8),
-        "planner.goal_tolerance": POS,
-        "planner.egocircle_points_per_bin": COUNT,
-        "planner.gap_max_width": Real(gt=0.0, hi=2 * math.pi),
-        "planner.band_spacing": POS,
-        "planner.max_band_poses": Int(2),
-        "planner.optimisation_iterations": Int(0),
-        "planner.max_step": POS,
-        "planner.weight_time": NONNEG,
-        "planner.weight_obstacle": NONNEG,
-        "planner.weight_inflation": NONNEG,
-        "planner.weight_kinematics_nh": NONNEG,
-        "planner.selection_obst_cost_scale": NONNEG,
-        "planner.class_match_margin": Int(0),
-        "planner.hash_cell": POS,
-        "planner.costmap_inflation_radius": NONNEG,
-        "planner.costmap_cost_scaling": NONNEG,
-        "planner.unreachable_end_penalty": NONNEG,
-        "planner.static_in_egocircle": FLAG,
-        "planner.turn_lookahead": POS,
-        "planner.turn_speed_floor": FRACTION,
-        "planner.footprint_padding": NONNEG,
-        "planner.footprint_model": OneOf("point", "circular"),
-        "planner.blocked_replan_range": Real(0.0, also=(-1.0,)),
-        "planner.recovery_after": NONNEG,
-        "planner.recovery_turn_rate": NONNEG,
-        "planner.recovery_speed": NONNEG,
+        "planner.min_obstacle_dist": NONNEG.about("obstacle distance the optimiser keeps", "m"),
+        "planner.local_rate": POS.about("local planning rate", "Hz"),
+        "planner.egocircle_bins": Int(8).about("angular bins of the egocircle"),
+        "planner.goal_tolerance": POS.about("distance to the goal that counts as arrived", "m"),
+        "planner.egocircle_points_per_bin": COUNT.about("nearest points kept per egocircle bin"),
+        "planner.gap_max_width": Real(gt=0.0, hi=2 * math.pi).about("wider gaps are split", "rad"),
+        "planner.band_spacing": POS.about("pose spacing of a band (TEB dt_ref 0.3 s at max_v)", "m"),
+        "planner.max_band_poses": Int(2).about("poses of a candidate band at most"),
+        "planner.optimisation_iterations": Int(0).about("band optimiser iterations per cycle"),
+        "planner.max_step": POS.about("per-iteration cap of a pose's displacement", "m"),
+        "planner.weight_time": NONNEG.about("optimiser weight of the band's time"),
+        "planner.weight_obstacle": NONNEG.about(
+            "optimiser weight of obstacle distance below min_obstacle_dist"
+        ),
+        "planner.weight_inflation": NONNEG.about(
+            "optimiser weight of obstacle distance below inflation_dist"
+        ),
+        "planner.weight_kinematics_nh": NONNEG.about(
+            "optimiser weight of the non-holonomic constraint"
+        ),
+        "planner.selection_obst_cost_scale": NONNEG.about(
+            "weight of the obstacle costs in a candidate's selection cost"
+        ),
+        "planner.class_match_margin": Int(0).about(
+            "a gap keeps the previous cycle's class whose goal lies this near", "bins"
+        ),
+        "planner.hash_cell": POS.about("obstacle lookup grid cell", "m"),
+        "planner.costmap_inflation_radius": NONNEG.about(
+            "the inflation cost decays to zero at this distance", "m"
+        ),
+        "planner.costmap_cost_scaling": NONNEG.about(
+            "exponential decay rate of the inflation cost", "1/m"
+        ),
+        "planner.unreachable_end_penalty": NONNEG.about(
+            "cost-to-go allowance for a band ending on an inscribed cell", "m"
+        ),
+        "planner.static_in_egocircle": FLAG.about("map obstacles near the robot join the egocircle"),
+        "planner.turn_lookahead": POS.about("band point that decides a turn in place", "m"),
+        "planner.turn_speed_floor": FRACTION.about("share of max_v allowed at the full turn rate"),
+        "planner.footprint_padding": NONNEG.about(
+            "added to the robot radius in the feasibility check", "m"
+        ),
+        "planner.footprint_model": OneOf("point", "circular").about(
+            "where TEB's obstacle distances start: the robot's centre or its circle"
+        ),
+        "planner.blocked_replan_range": Real(0.0, also=(-1.0,)).about(
+            "a newly sensed blockage this near on the path replans at once; -1: d_LA, 0: never",
+            "m",
+        ),
+        "planner.recovery_after": NONNEG.about("infeasible this long: rotate in place", "s"),
+        "planner.recovery_turn_rate": NONNEG.about("turn rate of the recovery", "rad/s"),
+        "planner.recovery_speed": NONNEG.about(
+            "forward escape speed from an obstacle behind", "m/s"
+        ),
     }
 
 
@@ -524,50 +593,74 @@ def _tuner_rules() -> dict[str, Rule]:
     from navtuner_cli.vocab import ARCHS, INITS, OBSERVATIONS, TUNER_KINDS
 
     return {
-        "tuner.name": NAME,
-        "tuner.kind": OneOf(*TUNER_KINDS),
-        "tuner.arch": OneOf(*ARCHS),
-        "tuner.space": OneOf(*P.SPACES),
-        "tuner.init": OneOf(*INITS),
-        "tuner.model": TEXT,
-        "tuner.best_values": TEXT,
-        "tuner.observation": OneOf(*OBSERVATIONS),
-        "tuner.params": Rule("dict", check=_fixed_params),
-        "tuner.hidden": Rule("list", items=COUNT),
-        "tuner.supervised.epochs": COUNT,
-        "tuner.supervised.lr": POS,
-        "tuner.supervised.optimizer": OneOf("adam", "sgd"),
-        "tuner.supervised.momentum": Real(0.0, lt=1.0),
-        "tuner.supervised.weight_decay": NONNEG,
-        "tuner.supervised.batch_size": COUNT,
-        "tuner.supervised.val_fraction": Real(0.0, lt=1.0),
-        "tuner.supervised.patience": Int(1, null=True),  # null: no early stopping
-        "tuner.supervised.min_delta": NONNEG,
-        "tuner.dqn.lr": POS,
-        "tuner.dqn.gamma": FRACTION,
-        "tuner.dqn.buffer_size": COUNT,
-        "tuner.dqn.batch_size": COUNT,
-        "tuner.dqn.target_sync": COUNT,
-        "tuner.dqn.learning_starts": Int(0),
-        "tuner.dqn.train_every": COUNT,
-        "tuner.dqn.grad_clip": POS,
-        "tuner.dqn.huber_delta": POS,
-        "tuner.dqn.reward_scale": POS,
-        "tuner.dqn.eps_start": FRACTION,
-        "tuner.dqn.eps_end": FRACTION,
-        "tuner.dqn.n_step": COUNT,
-        "tuner.dqn.eps_fraction": FRACTION,
-        "tuner.dqn.eps_schedule": OneOf("linear", "exponential"),
-        "tuner.dqn.rollouts": COUNT,
-        "tuner.dqn.warm_rollouts": Int(0),
-        "tuner.dqn.checkpoint_every": COUNT,
-        "tuner.dqn.actors": COUNT,
-        "tuner.dqn.episode_timeout": POS,
-        "tuner.dqn.no_progress_timeout": NONNEG,
-        "tuner.dqn.eval_every": Int(0),
-        "tuner.dqn.eval_episodes": COUNT,
-        "tuner.dqn.eval_seed_start": Int(0, 2**30 - 1),
-        "tuner.dqn.train_seed": Int(0, 2**30 - 1, null=True),
+        "tuner.name": NAME.about("preset name, recorded in results and naming its models"),
+        "tuner.kind": OneOf(*TUNER_KINDS).about("how the tuner picks the parameters"),
+        "tuner.arch": OneOf(*ARCHS).about("network trunk of a supervised or DQN tuner"),
+        "tuner.space": OneOf(*P.SPACES).about(
+            "parameters tuned: 2d (d_LA, f_GP) or 7d (all seven)"
+        ),
+        "tuner.init": OneOf(*INITS).about("dqn: from scratch, or warm (best-value cloning first)"),
+        "tuner.model": TEXT.about("path of a trained model; empty: the newest of this name"),
+        "tuner.best_values": TEXT.about(
+            "best_values.json (oracle) or static_best.json (static); empty: the newest"
+        ),
+        "tuner.observation": OneOf(*OBSERVATIONS).about("what the network sees"),
+        "tuner.params": Rule("dict", check=_fixed_params).about(
+            "fixed tuner: parameter values replacing the planner's, e.g. max_depth: 2.0"
+        ),
+        "tuner.hidden": Rule("list", items=COUNT).about("mlp / cnn trunk widths"),
+        "tuner.supervised.epochs": COUNT.about("training epochs"),
+        "tuner.supervised.lr": POS.about("learning rate"),
+        "tuner.supervised.optimizer": OneOf("adam", "sgd").about("optimiser (the paper: sgd)"),
+        "tuner.supervised.momentum": Real(0.0, lt=1.0).about("sgd only: momentum"),
+        "tuner.supervised.weight_decay": NONNEG.about("L2 weight decay"),
+        "tuner.supervised.batch_size": COUNT.about("samples per gradient step"),
+        "tuner.supervised.val_fraction": Real(0.0, lt=1.0).about(
+            "held-out share of the samples, split by seed"
+        ),
+        "tuner.supervised.patience": Int(1, null=True).about(  # null: no early stopping
+            "stop after this many epochs without a better validation loss; null: never"
+        ),
+        "tuner.supervised.min_delta": NONNEG.about(
+            "least drop of the validation loss that counts as better"
+        ),
+        "tuner.dqn.lr": POS.about("Adam learning rate"),
+        "tuner.dqn.gamma": FRACTION.about("discount factor per tuner step"),
+        "tuner.dqn.buffer_size": COUNT.about("replay capacity", "transitions"),
+        "tuner.dqn.batch_size": COUNT.about("transitions per gradient update"),
+        "tuner.dqn.target_sync": COUNT.about("gradient updates between target-network copies"),
+        "tuner.dqn.learning_starts": Int(0).about(
+            "transitions stored before the first update", "transitions"
+        ),
+        "tuner.dqn.train_every": COUNT.about("environment steps per gradient update"),
+        "tuner.dqn.grad_clip": POS.about("largest global gradient norm"),
+        "tuner.dqn.huber_delta": POS.about("Huber loss threshold"),
+        "tuner.dqn.reward_scale": POS.about("rewards are multiplied by this in the TD target"),
+        "tuner.dqn.eps_start": FRACTION.about("exploration epsilon at the start"),
+        "tuner.dqn.eps_end": FRACTION.about("exploration epsilon after the decay"),
+        "tuner.dqn.n_step": COUNT.about("rewards summed into one TD target (1: one-step)"),
+        "tuner.dqn.eps_fraction": FRACTION.about("share of the rollouts over which epsilon decays"),
+        "tuner.dqn.eps_schedule": OneOf("linear", "exponential").about("shape of epsilon's decay"),
+        "tuner.dqn.rollouts": COUNT.about("training episodes in total", "episodes"),
+        "tuner.dqn.warm_rollouts": Int(0).about(
+            "init=warm: the first rollouts clone the best values", "episodes"
+        ),
+        "tuner.dqn.checkpoint_every": COUNT.about("rollouts between checkpoints", "episodes"),
+        "tuner.dqn.actors": COUNT.about("parallel rollout processes (1: in the learner's)"),
+        "tuner.dqn.episode_timeout": POS.about("training episode time limit", "s"),
+        "tuner.dqn.no_progress_timeout": NONNEG.about(
+            "a training rollout this long without progress ends as stuck", "s"
+        ),
+        "tuner.dqn.eval_every": Int(0).about(
+            "rollouts between greedy-policy snapshots (0: none)", "episodes"
+        ),
+        "tuner.dqn.eval_episodes": COUNT.about(
+            "held-out training-distribution episodes per snapshot", "episodes"
+        ),
+        "tuner.dqn.eval_seed_start": Int(0, 2**30 - 1).about("first seed of the snapshots"),
+        "tuner.dqn.train_seed": Int(0, 2**30 - 1, null=True).about(
+            "the training's seed (worlds, exploration, network); null: seed"
+        ),
     }
 
 
@@ -578,45 +671,75 @@ def _orchestration_rules() -> dict[str, Rule]:
 
     rho = OneOf(*RHO_VALUES, kind="float")
     return {
-        "episode.timeout": POS,
-        "episode.tuner_period": POS,
-        "episode.no_progress_timeout": NONNEG,
-        "episode.record_trace": FLAG,
-        "executor.kind": OneOf("local", "dask"),
-        "executor.n_jobs": Int(0),
-        "executor.backend": OneOf("loky", "multiprocessing"),
-        "executor.address": TEXT,
-        "executor.connect_timeout": POS,
-        "sweep.name": NAME,
-        "sweep.axes": Rule("dict"),  # keys and values: grid.axes_of / grid.expand
-        "sweep.seeds": Rule("any"),  # a count or a list: grid.seeds_of
-        "sweep.seed_start": Int(0),
-        "sweep.episode_fn": Rule("str", nonempty=True),  # importable: executors.resolve_fn
-        "paths.runs_dir": Rule("str", nonempty=True),
-        "paths.shipped": FLAG,
-        "paths.study": TEXT,
-        "collect.name": NAME,
-        "collect.parameters": Rule("list", nonempty=True),  # names: collect.collect_settings
-        "collect.rhos": Rule("list", nonempty=True, items=rho),
-        "collect.runs": COUNT,
-        "collect.seed_start": Int(0),
-        "collect.obstacles": COUNT,
-        "collect.timeout": Real(gt=0.0, null=True),
-        "collect.bins": Rule("dict"),  # per parameter a subset of its bins: collect_settings
-        "collect.episode_fn": Rule("str", nonempty=True),
-        "static.name": NAME,
-        "static.space": OneOf("2d", "7d"),
-        "static.trials": COUNT,
-        "static.batch": COUNT,
-        "static.seeds": Rule("any", check=_seed_count_or_list),
-        "static.seed_start": Int(0),
-        "static.per": OneOf("level", "world"),
-        "static.worlds": Rule("list", nonempty=True, check=_known_worlds),
-        "static.levels": Rule("list", nonempty=True, check=_fractions),
-        "static.sampler_seed": Int(),
-        "static.startup": Int(1, null=True),
-        "static.timeout": Real(gt=0.0, null=True),
-        "static.episode_fn": Rule("str", nonempty=True),
+        "episode.timeout": POS.about("simulated time limit of an episode", "s"),
+        "episode.tuner_period": POS.about("tuner call period; first call at one period", "s"),
+        "episode.no_progress_timeout": NONNEG.about(
+            "this long without progress ends as stuck; 0: never", "s"
+        ),
+        "episode.record_trace": FLAG.about("keep the driven path and the parameter trace"),
+        "executor.kind": OneOf("local", "dask").about(
+            "local: processes on this machine; dask: a dask.distributed cluster"
+        ),
+        "executor.n_jobs": Int(0).about("local: worker processes; 0: all cores"),
+        "executor.backend": OneOf("loky", "multiprocessing").about("local: joblib backend"),
+        "executor.address": TEXT.about("dask: scheduler address, tcp://HOST:PORT"),
+        "executor.connect_timeout": POS.about("dask: time to wait for the scheduler", "s"),
+        "sweep.name": NAME.about("run folder runs/<name>/"),
+        "sweep.axes": Rule("dict").about(  # keys and values: grid.axes_of / grid.expand
+            "grid axes: a key or preset group, and its list of values"
+        ),
+        "sweep.seeds": Rule("any").about(  # a count or a list: grid.seeds_of
+            "seeds per cell: a count (from seed_start) or a list"
+        ),
+        "sweep.seed_start": Int(0).about("first seed when seeds is a count"),
+        "sweep.episode_fn": Rule("str", nonempty=True).about(  # importable: executors.resolve_fn
+            "episode function, module:function"
+        ),
+        "paths.runs_dir": Rule("str", nonempty=True).about("folder of the run folders"),
+        "paths.shipped": FLAG.about("a tuner with no file of its own uses the one shipped"),
+        "paths.study": TEXT.about("id of the study this config runs in; empty: none"),
+        "collect.name": NAME.about("run folder runs/<name>/"),
+        "collect.parameters": Rule("list", nonempty=True).about(  # collect.collect_settings
+            "parameters swept over their bins"
+        ),
+        "collect.rhos": Rule("list", nonempty=True, items=rho).about(
+            "obstacle spacings collected", "m"
+        ),
+        "collect.runs": COUNT.about("episodes (seeds) per (parameter, rho, bin) cell"),
+        "collect.seed_start": Int(0).about("first seed"),
+        "collect.obstacles": COUNT.about("obstacles requested per episode"),
+        "collect.timeout": Real(gt=0.0, null=True).about(
+            "episode time limit; null: episode.timeout", "s"
+        ),
+        "collect.bins": Rule("dict").about(  # per parameter a subset of its bins
+            "per parameter: the subset of its bins collected"
+        ),
+        "collect.episode_fn": Rule("str", nonempty=True).about("episode function, module:function"),
+        "static.name": NAME.about("run folder runs/<name>/"),
+        "static.space": OneOf("2d", "7d").about("parameters searched, on their bins"),
+        "static.trials": COUNT.about("trials per study (a rerun with more continues it)"),
+        "static.batch": COUNT.about("trials evaluated together on the executor"),
+        "static.seeds": Rule("any", check=_seed_count_or_list).about(
+            "training seeds of every trial: a count (from seed_start) or a list"
+        ),
+        "static.seed_start": Int(0).about("first seed when seeds is a count"),
+        "static.per": OneOf("level", "world").about(
+            "one study per (world, level), or one per world"
+        ),
+        "static.worlds": Rule("list", nonempty=True, check=_known_worlds).about(
+            "worlds searched"
+        ),
+        "static.levels": Rule("list", nonempty=True, check=_fractions).about(
+            "obstacle fractions searched"
+        ),
+        "static.sampler_seed": Int().about("TPE sampler seed"),
+        "static.startup": Int(1, null=True).about(
+            "random trials before TPE models; null: min(10, trials // 3)"
+        ),
+        "static.timeout": Real(gt=0.0, null=True).about(
+            "episode time limit; null: episode.timeout", "s"
+        ),
+        "static.episode_fn": Rule("str", nonempty=True).about("episode function, module:function"),
     }
 
 
@@ -724,3 +847,4 @@ def check_value(key: str, value, rule: Rule) -> None:
             raise bad()
     if rule.check is not None:
         rule.check(key, value)
+
