@@ -83,6 +83,7 @@ COMMANDS = (
     "reproduce",
     "ship",
     "bench",
+    "config",
 )
 
 

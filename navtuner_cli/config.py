@@ -8,7 +8,8 @@ Every value's type and range is then checked against one table, `RULES` (one
 entry per schema field; a test keeps the two in step), whenever a config is
 composed and whenever an episode spec is made from one: the same check for
 every command and for every cell of a sweep, before anything is written. Each
-rule also says what its value means and its unit.
+rule also says what its value means and its unit, which is what `navtuner config
+describe` prints; the groups, presets and keys for a reader are at the end.
 """
 
 from __future__ import annotations
@@ -847,4 +848,140 @@ def check_value(key: str, value, rule: Rule) -> None:
             raise bad()
     if rule.check is not None:
         rule.check(key, value)
+
+
+# --- what the config holds, for a reader: groups, presets, keys ---------------------------
+
+
+@dataclass(frozen=True)
+class Preset:
+    name: str  # conf/<group>/<name>.yaml
+    description: str  # the file's first comment line; "" if it has none
+
+
+@dataclass(frozen=True)
+class Group:
+    name: str
+    default: str | None  # the preset the root config selects; None: none (optional group)
+    presets: tuple[Preset, ...]
+
+
+def config_groups() -> list[Group]:
+    """The config groups the root config's defaults list selects, in its order, each
+    with its presets (conf/<group>/*.yaml); conf/hydra and conf/reproduce are not
+    among them (Hydra's own settings, the scales `navtuner reproduce` reads)."""
+    from omegaconf import OmegaConf
+
+    root = OmegaConf.to_container(OmegaConf.load(conf_dir() / "config.yaml"))
+    groups = []
+    for entry in root.get("defaults", []):
+        if not isinstance(entry, dict):
+            continue  # the schema, _self_
+        ((head, default),) = entry.items()
+        name = head.split()[-1].split("@", 1)[0]  # "optional experiment", "world@x"
+        files = sorted((conf_dir() / name).glob("*.yaml"))
+        presets = tuple(Preset(f.stem, first_comment(f)) for f in files)
+        groups.append(Group(name, default, presets))
+    return groups
+
+
+def config_group(name: str) -> Group:
+    """One group of `config_groups()`; an unknown name is a NavTunerError naming the
+    nearest ones."""
+    groups = {g.name: g for g in config_groups()}
+    if name not in groups:
+        raise NavTunerError(f"unknown config group {name!r}; {_did_you_mean(name, list(groups))}")
+    return groups[name]
+
+
+def first_comment(path: Path) -> str:
+    """The first line of the comment a YAML file opens with (Hydra's `@package`
+    directive skipped); "" if the file opens with no comment."""
+    for line in path.read_text().splitlines():
+        text = line.strip()
+        if not text:
+            continue
+        if not text.startswith("#"):
+            return ""
+        text = text.lstrip("#").strip()
+        if text and not text.startswith("@package"):
+            return text
+    return ""
+
+
+@dataclass(frozen=True)
+class KeyDoc:
+    key: str  # dotted key
+    rule: Rule  # its rule: type, range or choices, unit, description
+    value: Any  # its value in the composed config
+
+
+def key_docs(key: str, overrides: list[str] | tuple[str, ...] = ()) -> list[KeyDoc]:
+    """The key, or every key of a section (`tuner.dqn`), with its rule and its value in
+    the config composed with `overrides`. An unknown key is a NavTunerError naming the
+    nearest known ones."""
+    key = key.rstrip(".")  # a section as completion writes it: tuner.dqn.
+    table = rules()
+    found = [k for k in table if k == key or k.startswith(key + ".")]
+    if not key or not found:
+        raise NavTunerError(f"unknown config key {key!r}; {_did_you_mean(key, _names())}")
+    from omegaconf import OmegaConf
+
+    data = OmegaConf.to_container(compose(overrides), resolve=True)
+    found = list(_keys_in_order(data, set(found)))  # as the config lists them
+    return [KeyDoc(k, table[k], _lookup(data, k)) for k in found]
+
+
+def _keys_in_order(node: dict, keys: set[str], prefix: str = "") -> Iterable[str]:
+    """The `keys` found in the nested dict `node`, in its order."""
+    for name, value in node.items():
+        key = prefix + name
+        if key in keys:
+            yield key
+        elif isinstance(value, dict):
+            yield from _keys_in_order(value, keys, key + ".")
+
+
+def config_yaml(overrides: list[str] | tuple[str, ...] = (), key: str = "") -> str:
+    """The config composed with `overrides` as YAML, the whole of it or the key or section
+    `key` (an unknown one is a NavTunerError naming the nearest known ones)."""
+    from omegaconf import OmegaConf
+
+    data = OmegaConf.to_container(compose(overrides), resolve=True)
+    key = key.rstrip(".")
+    if key:
+        node = data
+        for part in key.split("."):
+            if not isinstance(node, dict) or part not in node:
+                raise NavTunerError(f"unknown config key {key!r}; {_did_you_mean(key, _names())}")
+            node = node[part]
+        data = {key: node}
+    return OmegaConf.to_yaml(OmegaConf.create(data))
+
+
+def _names() -> list[str]:
+    """Every key of the rule table and every section above one (`tuner`, `tuner.dqn`)."""
+    names = dict.fromkeys(
+        ".".join(k.split(".")[:i]) for k in rules() for i in range(1, k.count(".") + 2)
+    )
+    return list(names)
+
+
+def _did_you_mean(name: str, known: list[str]) -> str:
+    """"did you mean A, B?" with the known names nearest `name`, else those nearest by
+    their last dotted part (`rollouts` finds `tuner.dqn.rollouts`), else the top-level
+    names."""
+    import difflib
+
+    by_tail: dict[str, list[str]] = {}
+    for k in known:
+        by_tail.setdefault(k.rsplit(".", 1)[-1], []).append(k)
+    tail = name.rsplit(".", 1)[-1]
+    for cutoff in (0.8, 0.6):
+        near = difflib.get_close_matches(name, known, n=3, cutoff=cutoff)
+        for t in [] if near else difflib.get_close_matches(tail, list(by_tail), n=3, cutoff=cutoff):
+            near += by_tail[t]
+        if near:
+            return f"did you mean {', '.join(near[:4])}?"
+    return f"known: {', '.join(k for k in known if '.' not in k)}"
 

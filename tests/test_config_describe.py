@@ -1,4 +1,5 @@
-"""Every rule of the config says what its value means, and its unit agrees with the schema's."""
+"""What `navtuner config` reads: the groups and their presets, each key's rule with its
+meaning and unit and the nearest keys to a wrong one."""
 
 from __future__ import annotations
 
@@ -7,7 +8,20 @@ import inspect
 import re
 import typing
 
-from navtuner_cli.config import NavTunerConfig, rules
+import pytest
+
+from navtuner_cli.config import (
+    NavTunerConfig,
+    compose,
+    conf_dir,
+    config_group,
+    config_groups,
+    config_yaml,
+    first_comment,
+    key_docs,
+    rules,
+)
+from navtuner_cli.errors import NavTunerError
 
 
 def test_every_rule_says_what_its_value_means():
@@ -41,3 +55,95 @@ def test_the_tunable_parameters_carry_their_units_and_bins():
         rule = rules()[f"planner.{name}"]
         assert rule.unit == P.UNITS[name] and P.SYMBOLS[name] in rule.doc
         assert ", ".join(f"{b:g}" for b in P.BINS[name]) in rule.doc
+
+
+def test_groups_are_the_folders_the_root_config_selects_from():
+    # conf/hydra is Hydra's own, conf/reproduce the scales of `navtuner reproduce`
+    folders = {p.name for p in conf_dir().iterdir() if p.is_dir()} - {"hydra", "reproduce"}
+    groups = config_groups()
+    assert {g.name for g in groups} == folders
+    for g in groups:
+        assert [p.name for p in g.presets] == sorted(f.stem for f in (conf_dir() / g.name).glob("*.yaml"))
+        assert g.default is None or g.default in [p.name for p in g.presets]
+    by_name = {g.name: g for g in groups}
+    assert by_name["tuner"].default == "fixed" and by_name["experiment"].default is None
+
+
+def test_every_preset_has_a_one_line_description():
+    missing = [f"{g.name}/{p.name}" for g in config_groups() for p in g.presets if not p.description]
+    assert missing == []
+    dqn_7d = next(p for p in config_group("tuner").presets if p.name == "dqn_7d")
+    first = (conf_dir() / "tuner" / "dqn_7d.yaml").read_text().splitlines()[0]
+    assert dqn_7d.description == first.lstrip("# ")
+
+
+@pytest.mark.parametrize(
+    ("text", "description"),
+    [
+        ("# Two lines:\n# the second.\nkey: 1\n", "Two lines:"),
+        ("# @package _global_\n# After the directive.\nkey: 1\n", "After the directive."),
+        ("\n#\n#   Indented, after an empty one.\n", "Indented, after an empty one."),
+        ("key: 1  # a key's comment, not the file's\n# later\n", ""),
+        ("", ""),
+    ],
+)
+def test_first_comment_is_the_opening_comments_first_line(tmp_path, text, description):
+    path = tmp_path / "preset.yaml"
+    path.write_text(text)
+    assert first_comment(path) == description
+
+
+def test_an_unknown_group_names_the_nearest():
+    with pytest.raises(NavTunerError, match=r"unknown config group 'tunr'; did you mean tuner\?"):
+        config_group("tunr")
+
+
+def test_key_docs_give_the_rule_and_the_composed_value():
+    (doc,) = key_docs("tuner.dqn.rollouts")
+    assert (doc.key, doc.rule, doc.value) == ("tuner.dqn.rollouts", rules()["tuner.dqn.rollouts"], 1000)
+    (doc,) = key_docs("tuner.dqn.rollouts", ["tuner=dqn_7d"])
+    assert doc.value == compose(["tuner=dqn_7d"]).tuner.dqn.rollouts == 4000
+
+
+def test_a_section_gives_each_of_its_keys():
+    from navtuner_cli.spec import DQNSpec
+
+    docs = key_docs("tuner.dqn")
+    assert [d.key for d in docs] == [f"tuner.dqn.{f.name}" for f in dataclasses.fields(DQNSpec)]
+    assert {d.key: d.value for d in docs}["tuner.dqn.eps_schedule"] == "linear"
+    assert len(key_docs("tuner")) == len([k for k in rules() if k.startswith("tuner.")])
+    assert key_docs("tuner.dqn.") == docs  # a section as completion writes it
+
+
+@pytest.mark.parametrize(
+    ("key", "near"),
+    [
+        ("tuner.dqn.rollout", "did you mean tuner.dqn.rollouts, tuner.dqn.warm_rollouts?"),
+        ("rollouts", "did you mean tuner.dqn.rollouts?"),
+        ("obstacle.fraction", "did you mean obstacles.fraction?"),
+        ("episode.timout", "did you mean episode.timeout?"),
+        ("tuner.dqm", "did you mean tuner.dqn?"),
+        ("zzz", "known: seed, world, obstacles, robot"),
+        ("", "known: seed, world, obstacles, robot"),
+    ],
+)
+def test_an_unknown_key_is_one_line_naming_the_nearest(key, near):
+    with pytest.raises(NavTunerError) as err:
+        key_docs(key)
+    assert str(err.value).startswith(f"unknown config key {key!r}; {near}")
+    assert "\n" not in str(err.value)
+
+
+def test_config_yaml_is_the_composed_config_whole_or_one_key():
+    import yaml
+
+    data = yaml.safe_load(config_yaml(["tuner=dqn_7d", "world=campus"]))
+    assert (data["tuner"]["name"], data["world"]["name"]) == ("dqn_7d", "campus")
+    assert set(data) == {f.name for f in dataclasses.fields(NavTunerConfig)}
+    assert yaml.safe_load(config_yaml(["tuner=dqn_7d"], "tuner.dqn.rollouts")) == {
+        "tuner.dqn.rollouts": 4000
+    }
+    grid = yaml.safe_load(config_yaml(["experiment=smoke"], "sweep.axes"))["sweep.axes"]
+    assert grid == dict(compose(["experiment=smoke"]).sweep.axes)
+    with pytest.raises(NavTunerError, match="unknown config key 'tuner.dqx'; did you mean tuner.dqn"):
+        config_yaml([], "tuner.dqx")

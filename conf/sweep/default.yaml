@@ -1,3 +1,4 @@
+# No grid: set sweep.axes and sweep.seeds, or pick a grid with experiment=PRESET.
 name: default
 axes: {}
 seeds: 1
