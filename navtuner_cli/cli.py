@@ -64,7 +64,6 @@ app = typer.Typer(
     name="navtuner",
     help="NavTuner: learn to tune a hierarchical navigation stack online, in simulation.",
     no_args_is_help=True,
-    add_completion=False,
     pretty_exceptions_enable=False,
     context_settings={"help_option_names": ["-h", "--help"]},
 )
@@ -111,7 +110,7 @@ for _name in COMMANDS:
 
 def main(argv: list[str] | None = None) -> None:
     try:
-        app(args=argv, standalone_mode=True)
+        app(args=argv, prog_name="navtuner", standalone_mode=True)
     except NavTunerError as exc:
         typer.echo(f"{exc.label}: {exc}", err=True)
         sys.exit(exc.exit_code)

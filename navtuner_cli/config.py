@@ -9,7 +9,8 @@ entry per schema field; a test keeps the two in step), whenever a config is
 composed and whenever an episode spec is made from one: the same check for
 every command and for every cell of a sweep, before anything is written. Each
 rule also says what its value means and its unit, which is what `navtuner config
-describe` prints; the groups, presets and keys for a reader are at the end.
+describe` prints; the groups, presets and keys for a reader (and for shell
+completion) are at the end.
 """
 
 from __future__ import annotations
@@ -985,3 +986,49 @@ def _did_you_mean(name: str, known: list[str]) -> str:
             return f"did you mean {', '.join(near[:4])}?"
     return f"known: {', '.join(k for k in known if '.' not in k)}"
 
+
+def override_completions(incomplete: str) -> list[tuple[str, str]]:
+    """What may complete `incomplete` into a Hydra override, each with a one-line help:
+    group names (`tuner=`) and keys one dotted level at a time (`tuner.`, then
+    `tuner.dqn.rollouts=`); after `group=` its presets, after `key=` its choices.
+    Hydra's `+`, `++` and `~` prefixes are kept."""
+    rest = incomplete.lstrip("+~")
+    prefix = incomplete[: len(incomplete) - len(rest)]
+    groups = {g.name: g for g in config_groups()}
+    if "=" in rest:
+        name, value = rest.split("=", 1)
+        if name in groups:
+            options = [(p.name, p.description) for p in groups[name].presets]
+        elif name in rules():
+            rule = rules()[name]
+            choices = ("true", "false") if rule.kind == "bool" else rule.choices
+            options = [(_num(c), "") for c in choices]
+        else:
+            options = []
+        return [(f"{prefix}{name}={o}", h) for o, h in options if o.startswith(value)]
+    out = [
+        (f"{prefix}{g.name}=", f"{len(g.presets)} presets, default {g.default or 'none'}")
+        for g in groups.values()
+        if g.name.startswith(rest)
+    ]
+    for head, rule in _next_level(rest):
+        out.append((f"{prefix}{head}=", rule.doc) if rule else (f"{prefix}{head}.", "section"))
+    return out
+
+
+def key_completions(incomplete: str) -> list[tuple[str, str]]:
+    """The keys (`tuner.dqn.rollouts`) and sections (`tuner.dqn.`) that complete
+    `incomplete`, one dotted level at a time, each with a one-line help."""
+    return [(h, rule.doc) if rule else (f"{h}.", "section") for h, rule in _next_level(incomplete)]
+
+
+def _next_level(typed: str) -> list[tuple[str, Rule | None]]:
+    """The keys and sections one dotted level below `typed` that start with it: a key
+    with its rule, a section with None."""
+    depth = typed.count(".") + 1
+    out: dict[str, Rule | None] = {}
+    for key, rule in rules().items():
+        if key.startswith(typed):
+            head = ".".join(key.split(".")[:depth])
+            out.setdefault(head, rule if head == key else None)
+    return list(out.items())

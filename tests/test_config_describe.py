@@ -1,5 +1,5 @@
 """What `navtuner config` reads: the groups and their presets, each key's rule with its
-meaning and unit and the nearest keys to a wrong one."""
+meaning and unit, the nearest keys to a wrong one, and the completion of overrides."""
 
 from __future__ import annotations
 
@@ -18,7 +18,9 @@ from navtuner_cli.config import (
     config_groups,
     config_yaml,
     first_comment,
+    key_completions,
     key_docs,
+    override_completions,
     rules,
 )
 from navtuner_cli.errors import NavTunerError
@@ -147,3 +149,52 @@ def test_config_yaml_is_the_composed_config_whole_or_one_key():
     assert grid == dict(compose(["experiment=smoke"]).sweep.axes)
     with pytest.raises(NavTunerError, match="unknown config key 'tuner.dqx'; did you mean tuner.dqn"):
         config_yaml([], "tuner.dqx")
+
+
+def _values(completions):
+    return [value for value, _ in completions]
+
+
+def test_completion_offers_groups_and_sections_one_level_at_a_time():
+    top = _values(override_completions(""))
+    assert {f"{g.name}=" for g in config_groups()} <= set(top)
+    assert {"tuner.", "world.", "seed="} <= set(top)
+    assert not any(v.count(".") > 1 or v.startswith("tuner.dqn.") for v in top)
+    assert _values(override_completions("tu")) == ["tuner=", "tuner."]
+    inner = _values(override_completions("tuner."))
+    assert {"tuner.kind=", "tuner.dqn.", "tuner.supervised."} <= set(inner)
+    assert "tuner.dqn.rollouts=" not in inner
+    assert override_completions("tuner.dqn.ro") == [
+        ("tuner.dqn.rollouts=", rules()["tuner.dqn.rollouts"].doc)
+    ]
+
+
+def test_completion_after_the_equals_sign_offers_presets_and_choices():
+    offered = dict(override_completions("tuner=dqn_7"))
+    assert list(offered) == ["tuner=dqn_7d", "tuner=dqn_7d_s1", "tuner=dqn_7d_s2"]
+    assert offered["tuner=dqn_7d"] == first_comment(conf_dir() / "tuner" / "dqn_7d.yaml")
+    assert _values(override_completions("tuner.dqn.eps_schedule=")) == [
+        "tuner.dqn.eps_schedule=linear", "tuner.dqn.eps_schedule=exponential",
+    ]  # fmt: skip
+    assert _values(override_completions("episode.record_trace=t")) == ["episode.record_trace=true"]
+    assert _values(override_completions("obstacles.rho=1.")) == ["obstacles.rho=1.25", "obstacles.rho=1.5"]
+    assert override_completions("episode.timeout=") == []  # a number: nothing to offer
+    assert override_completions("nosuch=") == []
+
+
+def test_completion_keeps_hydras_prefixes():
+    assert _values(override_completions("+tuner.dqn.ro")) == ["+tuner.dqn.rollouts="]
+    assert _values(override_completions("~sweep.ax")) == ["~sweep.axes="]
+    assert _values(override_completions("++world=ma")) == ["++world=maze"]
+
+
+def test_every_completion_continues_what_was_typed():
+    for typed in ["", "t", "tuner.", "tuner.dqn.", "world=", "planner.footprint_model=", "+sw"]:
+        assert all(v.startswith(typed) for v in _values(override_completions(typed))), typed
+
+
+def test_key_completion_offers_keys_without_the_equals_sign():
+    assert key_completions("tuner.dqn.ro") == [("tuner.dqn.rollouts", rules()["tuner.dqn.rollouts"].doc)]
+    assert ("tuner.dqn.", "section") in key_completions("tuner.d")
+    top = [k for k, _ in key_completions("")]
+    assert "seed" in top and "tuner." in top and all("=" not in k for k in top)

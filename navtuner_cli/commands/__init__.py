@@ -6,6 +6,8 @@ import shlex
 from collections.abc import Callable, Iterable, Iterator
 from contextlib import contextmanager
 
+import typer
+
 from navtuner_cli.errors import Interrupted
 
 _ARGV: list[str] | None = None  # the arguments of the command being run (set by the CLI group)
@@ -64,3 +66,26 @@ def tuner_note(quiet: bool = False) -> Callable[[str], None]:
         print(line, file=sys.stderr, flush=True)
 
     return note
+
+
+def complete_override(ctx: typer.Context, incomplete: str) -> list[tuple[str, str]]:
+    """Shell completion of a Hydra override argument: group presets (`tuner=dqn_7d`),
+    dotted keys (`tuner.dqn.rollouts=`) and a key's choices (`config.override_completions`).
+
+    Bash splits a word at "=" (COMP_WORDBREAKS): there the overrides typed so far end
+    with the key and "=", the word being completed is the value alone, and so are the
+    completions."""
+    from navtuner_cli.config import override_completions
+
+    before = list(ctx.params.get("overrides") or [])
+    if len(before) >= 2 and before[-1] == "=":
+        done = f"{before[-2]}="
+        return [(c[len(done) :], h) for c, h in override_completions(done + incomplete)]
+    return override_completions(incomplete)
+
+
+def complete_key(incomplete: str) -> list[tuple[str, str]]:
+    """Shell completion of a config key: `tuner.`, then `tuner.dqn.rollouts`."""
+    from navtuner_cli.config import key_completions
+
+    return key_completions(incomplete)

@@ -7,6 +7,8 @@ from typing import Annotated
 
 import typer
 
+from navtuner_cli.commands import complete_override
+
 
 def register(app: typer.Typer) -> None:
     app.command("bench")(bench)
@@ -15,7 +17,10 @@ def register(app: typer.Typer) -> None:
 def bench(
     overrides: Annotated[
         list[str] | None,
-        typer.Argument(help="Hydra overrides for every bench episode, e.g. robot=dynamic"),
+        typer.Argument(
+            help="Hydra overrides for every bench episode, e.g. robot=dynamic",
+            autocompletion=complete_override,
+        ),
     ] = None,
     episodes: Annotated[
         int,

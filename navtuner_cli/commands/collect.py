@@ -6,6 +6,7 @@ from typing import Annotated
 
 import typer
 
+from navtuner_cli.commands import complete_override
 from navtuner_cli.errors import EXIT_EPISODE_ERRORS
 
 
@@ -22,7 +23,8 @@ def collect(
         typer.Argument(
             help="Hydra overrides, e.g. collect=paper|paper7d|smoke collect.runs=6 "
             "collect.rhos=[0.75,1.5] collect.bins.max_depth=[1.5,3.0] executor.n_jobs=2 "
-            "executor=dask executor.address=tcp://HOST:8786."
+            "executor=dask executor.address=tcp://HOST:8786.",
+            autocompletion=complete_override,
         ),
     ] = None,
     retry_errors: Annotated[

@@ -6,6 +6,8 @@ from typing import Annotated
 
 import typer
 
+from navtuner_cli.commands import complete_key, complete_override
+
 app = typer.Typer(
     name="config",
     help="Show the composed config, list the config groups, describe a key.",
@@ -17,6 +19,7 @@ OverridesArg = Annotated[
     typer.Argument(
         help="Hydra overrides, e.g. tuner=dqn_7d world=campus",
         show_default=False,
+        autocompletion=complete_override,
     ),
 ]
 
@@ -30,6 +33,7 @@ def show(
             "--key",
             "-k",
             help="Print only this key or section, e.g. tuner.dqn.",
+            autocompletion=complete_key,
         ),
     ] = "",
 ) -> None:
@@ -66,6 +70,7 @@ def describe(
         typer.Argument(
             help="A dotted key, e.g. tuner.dqn.rollouts, or a section, e.g. tuner.dqn.",
             show_default=False,
+            autocompletion=complete_key,
         ),
     ],
     overrides: OverridesArg = None,

@@ -9,6 +9,7 @@ from typing import Annotated
 
 import typer
 
+from navtuner_cli.commands import complete_override
 from navtuner_cli.errors import NavTunerError
 from navtuner_cli.vocab import SCALES
 
@@ -29,7 +30,8 @@ def reproduce(
         typer.Argument(
             help="Hydra overrides every stage shares, e.g. executor.n_jobs=2 or "
             "executor=dask executor.address=tcp://HOST:8786 (the stages' own settings "
-            "come from conf/reproduce/<scale>.yaml)."
+            "come from conf/reproduce/<scale>.yaml).",
+            autocompletion=complete_override,
         ),
     ] = None,
     scale: Annotated[

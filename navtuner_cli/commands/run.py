@@ -8,6 +8,7 @@ from typing import Annotated
 
 import typer
 
+from navtuner_cli.commands import complete_override
 from navtuner_cli.commands._animate import (
     DpiOpt,
     EveryOpt,
@@ -30,7 +31,10 @@ def register(app: typer.Typer) -> None:
 def run(
     overrides: Annotated[
         list[str] | None,
-        typer.Argument(help="Hydra overrides, e.g. world=maze obstacles.fraction=0.5 seed=3"),
+        typer.Argument(
+            help="Hydra overrides, e.g. world=maze obstacles.fraction=0.5 seed=3",
+            autocompletion=complete_override,
+        ),
     ] = None,
     as_json: Annotated[
         bool, typer.Option("--json", help="Print the result as one JSON object.")

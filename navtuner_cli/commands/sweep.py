@@ -6,6 +6,7 @@ from typing import Annotated
 
 import typer
 
+from navtuner_cli.commands import complete_override
 from navtuner_cli.errors import EXIT_EPISODE_ERRORS
 
 # Said on Ctrl-C: every finished episode is a committed ledger record, a rerun skips it.
@@ -25,7 +26,8 @@ def sweep(
         typer.Argument(
             help="Hydra overrides, e.g. sweep.name=demo sweep.seeds=20 executor.n_jobs=2 "
             "experiment=smoke, and the grid: 'sweep.axes={world: [maze], "
-            "obstacles.fraction: [0, 0.5]}'."
+            "obstacles.fraction: [0, 0.5]}'.",
+            autocompletion=complete_override,
         ),
     ] = None,
     multirun: Annotated[

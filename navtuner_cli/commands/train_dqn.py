@@ -6,6 +6,8 @@ from typing import Annotated
 
 import typer
 
+from navtuner_cli.commands import complete_override
+
 
 def register(app: typer.Typer) -> None:
     app.command("dqn")(dqn)
@@ -15,7 +17,8 @@ def dqn(
     overrides: Annotated[
         list[str] | None,
         typer.Argument(
-            help="Hydra overrides, e.g. tuner=dqn_7d tuner.dqn.rollouts=100 tuner.dqn.actors=2 seed=1"
+            help="Hydra overrides, e.g. tuner=dqn_7d tuner.dqn.rollouts=100 tuner.dqn.actors=2 seed=1",
+            autocompletion=complete_override,
         ),
     ] = None,
     name: Annotated[

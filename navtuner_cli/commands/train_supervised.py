@@ -8,6 +8,8 @@ from typing import Annotated
 
 import typer
 
+from navtuner_cli.commands import complete_override
+
 
 def register(app: typer.Typer) -> None:
     app.command(
@@ -21,7 +23,8 @@ def supervised(
         list[str] | None,
         typer.Argument(
             help="Hydra overrides, e.g. tuner=classifier_mlp tuner.supervised.epochs=30 "
-            "tuner.observation=scan tuner.space=7d collect=paper seed=1."
+            "tuner.observation=scan tuner.space=7d collect=paper seed=1.",
+            autocompletion=complete_override,
         ),
     ] = None,
     data: Annotated[

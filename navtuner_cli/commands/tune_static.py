@@ -6,6 +6,7 @@ from typing import Annotated
 
 import typer
 
+from navtuner_cli.commands import complete_override
 from navtuner_cli.errors import EXIT_EPISODE_ERRORS
 
 
@@ -22,7 +23,8 @@ def tune_static(
         typer.Argument(
             help="Hydra overrides, e.g. static.space=2d|7d static.trials=30 static.seeds=40 "
             "static.per=level|world static.worlds=[maze] static.levels=[1.0] "
-            "obstacles.rho=0.75 obstacles=nonuniform executor.n_jobs=2."
+            "obstacles.rho=0.75 obstacles=nonuniform executor.n_jobs=2.",
+            autocompletion=complete_override,
         ),
     ] = None,
     retry_errors: Annotated[

@@ -12,6 +12,7 @@ from typing import Annotated
 import typer
 
 from navtuner_cli import atomic
+from navtuner_cli.commands import complete_override
 from navtuner_cli.errors import NavTunerError
 from navtuner_cli.worlds.draw import draw_world
 
@@ -26,6 +27,7 @@ OverridesArg = Annotated[
     typer.Argument(
         help="Hydra overrides, e.g. world=office obstacles.fraction=0.5 seed=3",
         show_default=False,
+        autocompletion=complete_override,
     ),
 ]
 
