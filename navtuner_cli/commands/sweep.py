@@ -6,6 +6,7 @@ from typing import Annotated
 
 import typer
 
+from navtuner_cli.commands import complete_override
 from navtuner_cli.errors import EXIT_EPISODE_ERRORS, NavTunerError
 
 # Said on Ctrl-C: every finished episode is a committed ledger record, a rerun skips it.
@@ -24,8 +25,9 @@ def sweep(
         list[str] | None,
         typer.Argument(
             help="Hydra overrides, e.g. sweep.name=demo sweep.seeds=20 executor.n_jobs=2 "
-            "experiment=smoke, and the grid: 'sweep.axes={world: \\[maze], "
-            "obstacles.fraction: \\[0, 0.5]}'."
+            "experiment=smoke, and the grid: 'sweep.axes={world: [maze], "
+            "obstacles.fraction: [0, 0.5]}'.",
+            autocompletion=complete_override,
         ),
     ] = None,
     multirun: Annotated[
