@@ -89,3 +89,20 @@ def complete_key(incomplete: str) -> list[tuple[str, str]]:
     from navtuner_cli.config import key_completions
 
     return key_completions(incomplete)
+
+
+def overrides_argument(example: str):
+    """The Hydra-overrides argument of a sub-command group's commands: its help shows
+    `example`, and the shell completes presets and keys."""
+    from typing import Annotated
+
+    import typer
+
+    return Annotated[
+        list[str] | None,
+        typer.Argument(
+            help=f"Hydra overrides, e.g. {example}",
+            show_default=False,
+            autocompletion=complete_override,
+        ),
+    ]

@@ -6,7 +6,7 @@ from typing import Annotated
 
 import typer
 
-from navtuner_cli.commands import complete_key, complete_override
+from navtuner_cli.commands import complete_key, overrides_argument
 
 app = typer.Typer(
     name="config",
@@ -14,14 +14,7 @@ app = typer.Typer(
     no_args_is_help=True,
 )
 
-OverridesArg = Annotated[
-    list[str] | None,
-    typer.Argument(
-        help="Hydra overrides, e.g. tuner=dqn_7d world=campus",
-        show_default=False,
-        autocompletion=complete_override,
-    ),
-]
+OverridesArg = overrides_argument("tuner=dqn_7d world=campus")
 
 
 @app.command("show")

@@ -12,7 +12,7 @@ from typing import Annotated
 import typer
 
 from navtuner_cli import atomic
-from navtuner_cli.commands import complete_override
+from navtuner_cli.commands import overrides_argument
 from navtuner_cli.errors import NavTunerError
 from navtuner_cli.worlds.draw import draw_world
 
@@ -22,14 +22,7 @@ app = typer.Typer(
     no_args_is_help=True,
 )
 
-OverridesArg = Annotated[
-    list[str] | None,
-    typer.Argument(
-        help="Hydra overrides, e.g. world=office obstacles.fraction=0.5 seed=3",
-        show_default=False,
-        autocompletion=complete_override,
-    ),
-]
+OverridesArg = overrides_argument("world=office obstacles.fraction=0.5 seed=3")
 
 
 def _fail(exc: NavTunerError):

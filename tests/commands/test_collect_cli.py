@@ -10,17 +10,7 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "learn"))
 
-from navtuner_cli.cli import main  # noqa: E402
-
-
-def _run(argv, capsys) -> tuple[int, str, str]:
-    try:
-        main(argv)
-        code = 0
-    except SystemExit as exc:
-        code = exc.code or 0
-    out = capsys.readouterr()
-    return code, out.out, out.err
+from cli_run import run_cli as _run  # noqa: E402
 
 
 @pytest.fixture

@@ -4,18 +4,7 @@ override arguments (group presets, dotted keys) as each shell asks for it."""
 from __future__ import annotations
 
 import pytest
-
-from navtuner_cli.cli import main
-
-
-def _run(argv, capsys) -> tuple[int, str, str]:
-    try:
-        main(argv)
-        code = 0
-    except SystemExit as exc:
-        code = exc.code or 0
-    out = capsys.readouterr()
-    return code, out.out, out.err
+from cli_run import run_cli as _run  # noqa: E402
 
 
 def _complete(monkeypatch, capsys, line: str, shell: str = "zsh") -> str:

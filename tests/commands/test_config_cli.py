@@ -6,19 +6,9 @@ import re
 
 import pytest
 import yaml
+from cli_run import run_cli as _run  # noqa: E402
 
-from navtuner_cli.cli import main
 from navtuner_cli.config import conf_dir, config_group, first_comment, rules
-
-
-def _run(argv, capsys) -> tuple[int, str, str]:
-    try:
-        main(argv)
-        code = 0
-    except SystemExit as exc:
-        code = exc.code or 0
-    out = capsys.readouterr()
-    return code, out.out, out.err
 
 
 def test_show_prints_the_composed_config(capsys):

@@ -5,17 +5,7 @@ from __future__ import annotations
 
 import re
 
-from navtuner_cli.cli import main
-
-
-def _run(argv, capsys) -> tuple[int, str, str]:
-    try:
-        main(argv)
-        code = 0
-    except SystemExit as exc:
-        code = exc.code or 0
-    out = capsys.readouterr()
-    return code, out.out, out.err
+from cli_run import run_cli as _run  # noqa: E402
 
 
 def _help_texts(command, path=()):

@@ -14,20 +14,10 @@ from navtuner_cli.errors import EXIT_EPISODE_ERRORS
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "experiment"))
 
+from cli_run import run_cli as _run  # noqa: E402
 from sweep_helpers import cli_cmd, ledger_rows, worker_env  # noqa: E402
 
-from navtuner_cli.cli import main  # noqa: E402
 from navtuner_cli.commands import recorded_command  # noqa: E402
-
-
-def _run(argv, capsys) -> tuple[int, str, str]:
-    try:
-        main(argv)
-        code = 0
-    except SystemExit as exc:
-        code = exc.code or 0
-    out = capsys.readouterr()
-    return code, out.out, out.err
 
 
 @pytest.fixture

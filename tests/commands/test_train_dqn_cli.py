@@ -1,22 +1,22 @@
 """`navtuner train dqn` end to end: train, evaluate the model with `navtuner run`, refuse bad models."""
 
 import json
+import sys
+from pathlib import Path
 
 import pytest
 from typer.testing import CliRunner
 
-from navtuner_cli.cli import app, main
+from navtuner_cli.cli import app
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from cli_run import run_cli  # noqa: E402
 
 
 def _main(argv, capsys) -> tuple[int, str]:
     """Through `main`, which turns a NavTunerError into one line and exit 2."""
-    try:
-        main(argv)
-        code = 0
-    except SystemExit as exc:
-        code = exc.code or 0
-    out = capsys.readouterr()
-    return code, out.out + out.err
+    code, out, err = run_cli(argv, capsys)
+    return code, out + err
 
 TINY = [
     "tuner.dqn.rollouts=2",

@@ -12,21 +12,10 @@ import json
 
 import numpy as np
 import pytest
+from cli_run import run_cli as _run  # noqa: E402
 
 from navtuner_cli import params as P
-from navtuner_cli.cli import main
 from navtuner_cli.vocab import SUPERVISED_PRESETS
-
-
-def _run(argv, capsys) -> tuple[int, str, str]:
-    try:
-        main(argv)
-        code = 0
-    except SystemExit as exc:
-        code = exc.code or 0
-    out = capsys.readouterr()
-    return code, out.out, out.err
-
 
 TINY = [
     "collect=smoke",
