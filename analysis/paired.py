@@ -359,3 +359,16 @@ def headroom(df: pd.DataFrame, min_configs: int = 2) -> pd.DataFrame:
     if not rows:
         raise ValueError(f"no cell with {min_configs}+ fixed configurations on shared seeds")
     return pd.DataFrame(rows)
+
+
+_POINT_COLUMN = ("sr", "diff", "mdd")  # rates and their differences: fractions in the code
+
+
+def in_points(t: pd.DataFrame) -> pd.DataFrame:
+    """`t` with every rate, difference and detectable difference (columns named sr*,
+    diff*, mdd) in percentage points, as every table of the report shows them."""
+    out = t.copy()
+    for col in out.columns:
+        if str(col).startswith(_POINT_COLUMN) and pd.api.types.is_numeric_dtype(out[col]):
+            out[col] = 100 * out[col]
+    return out

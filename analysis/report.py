@@ -342,6 +342,10 @@ def _fig8(ev):
     return item, lambda: figures.navtuner(ev)
 
 
+# Counts print without decimals in the paired tables (their rates: points, one decimal).
+_COUNTS = {"n_pairs": 0, "tuner_only": 0, "dv_only": 0, "reference_only": 0}
+
+
 def _paired(ev):
     _require_eval(ev)
     t = paired.paired_vs_dv(ev)
@@ -350,14 +354,14 @@ def _paired(ev):
         "Paired comparison with DV on shared seeds",
         "Every tuner against the fixed defaults on the navigation problems both ran (same "
         "world, layout, level, spacing and seed), per cell and pooled per scene ('all'). "
-        "Rates as fractions. diff = sr_tuner - sr_dv, with diff_lo .. diff_hi its 95 % "
+        "Rates and differences in percentage points. diff = sr_tuner - sr_dv, with diff_lo .. diff_hi its 95 % "
         "Bonett-Price interval for paired proportions; p_mcnemar: exact McNemar test on the "
         "discordant pairs (tuner_only, dv_only); mdd: the smallest difference these pairs "
         "detect with 80 % power at alpha 0.05, given their discordance. An interval around 0 "
         "is evidence of 'no difference' only as far as mdd is small. The figure shows every "
         f"row up to {figures.FOREST_MAX_ROWS}, else the pooled ('all') rows; the table has all.",
         figure="paired_vs_dv",
-        tables=[Table("paired_vs_dv", "Paired vs DV", t, 3)],
+        tables=[Table("paired_vs_dv", "Paired vs DV", paired.in_points(t), _digits(t, 1, _COUNTS))],
     )
     return item, lambda: figures.paired_forest(t)
 
@@ -388,7 +392,8 @@ def _paired_best_fixed(ev):
         f"pairs). {among} The figure shows every row up to {figures.FOREST_MAX_ROWS}, else "
         "the pooled ('all') rows.",
         figure="paired_vs_best_fixed",
-        tables=[Table("paired_vs_best_fixed", "Paired vs the best fixed setting", t, 3)],
+        tables=[Table("paired_vs_best_fixed", "Paired vs the best fixed setting",
+                      paired.in_points(t), _digits(t, 1, _COUNTS))],
     )
     return item, lambda: figures.paired_forest(t, reference="best fixed")
 
@@ -415,12 +420,12 @@ def _training_seeds(ev):
     t = training_seeds.spread(ev)
     found = training_seeds.groups(ev["tuner"].unique())
     names = ", ".join(f"{g} ({', '.join(m)})" for g, m in found.items())
-    digits = _digits(t, 3, {"n_pairs": 0})
+    digits = _digits(t, 1, _COUNTS)
     item = Item(
         "training_seeds",
         "Training seeds: the spread over trainings of one preset",
         f"Groups: {names}. {_TRAINING_SEEDS_CAPTION}",
-        tables=[Table("training_seeds", "Training seeds", t, digits)],
+        tables=[Table("training_seeds", "Training seeds", paired.in_points(t), digits)],
     )
     return item, None
 

@@ -59,7 +59,7 @@ def t_interval(values, level: float = 0.95) -> tuple[float, float]:
 
 def spread(ev: pd.DataFrame) -> pd.DataFrame:
     """One row per training of each group and scope, then the group's mean row
-    (columns COLUMNS; rates and differences as fractions). above_dv / above_ref: per
+    (columns COLUMNS; rates and differences as fractions here, in points in the report). above_dv / above_ref: per
     training 'yes' if its difference is positive with p < ALPHA, else 'no'; in the
     mean row, how many of the k trainings are."""
     d = paired.problem_rows(ev)

@@ -192,6 +192,7 @@ def test_paired_headroom_and_greedy_numbers(full):
     # sector dqn_7d vs fixed: 0123/0123/012 against 012/01/01 -> 4 tuner-only, 0 DV-only
     assert (r["n_pairs"], r["tuner_only"], r["dv_only"]) == (12, 4, 0)
     assert r["p_mcnemar"] == pytest.approx(0.125)
+    assert r["diff"] == pytest.approx(100 * 4 / 12) and r["sr_dv"] < r["sr_tuner"] <= 100  # points
     h = pd.read_csv(rep.out / "headroom.csv").set_index("level")
     # rho 0.75 at 50 %: d_LA 1.5 (SSSC), DV (SSCT, the max_depth sweep's first record),
     # d_LA 4.5 (SCCC), f_GP 0.25 (SSCC) -> seed 3 fails everywhere
@@ -227,6 +228,6 @@ def test_training_seed_numbers(full):
     assert set(s["group"]) == {"dqn_7d"}
     m = s[s["scene"] == "maze/layout0"].set_index("tuner")
     # against DV (8 / 12 on maze): dqn_7d 11 / 12, dqn_7d_s1 10 / 12
-    assert list(m["diff_dv"]) == pytest.approx([3 / 12, 2 / 12, 2.5 / 12])
+    assert list(m["diff_dv"]) == pytest.approx([100 * 3 / 12, 100 * 2 / 12, 100 * 2.5 / 12])  # points
     assert m.loc["mean of 2 trainings", "above_ref"] == "0 of 2"
     assert "Groups: dqn_7d (dqn_7d, dqn_7d_s1)." in (rep.out / "index.md").read_text()
