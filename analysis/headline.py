@@ -21,12 +21,15 @@ from 0 as the estimate.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pandas as pd
 
 from analysis import metrics, paired, style, tables
 from navtuner_cli.stats import wilson_interval
 
+PAPER_SCENES = 5  # maze (two wall layouts), campus, sector, office: the paper's means
 PAPER_HEADLINE = {  # system -> (mean SR %, mean dSR %); None: not stated in the text
     "egoTEB (DV)": (85.2, 19.5),
     "2D NavTuner": (None, 6.0),
@@ -126,9 +129,15 @@ def headline(ev: pd.DataFrame, boot: int = BOOT, seed: int = 0) -> pd.DataFrame 
         return (max(a, floor), max(b, floor)) if floor is not None else (a, b)
 
     pooled = np.concatenate(list(cells.values()), axis=1)
+    # dSR needs two levels in a scene (scenes run at one level count in the SR mean only);
+    # the paper's numbers are means over its five scenes, beside which a mean over fewer
+    # is not the same quantity.
+    levels = {sc: sum(1 for s, _ in cells if s == sc) for sc in scenes}
+    has_dsr = max(levels.values()) >= 2
+    like_paper = len(scenes) == PAPER_SCENES
     rows = []
     for j, (label, name) in enumerate(systems):
-        paper_sr, paper_dsr = PAPER_HEADLINE[label]
+        paper_sr, paper_dsr = PAPER_HEADLINE[label] if like_paper else (None, None)
         row = {
             "system": label,
             "tuner": name,
@@ -158,8 +167,15 @@ def headline(ev: pd.DataFrame, boot: int = BOOT, seed: int = 0) -> pd.DataFrame 
                 "dSR - DV hi": 100 * d_hi,
                 "p dSR (bootstrap)": float(np.mean(np.abs(dd - dd.mean()) >= abs(d_point) - 1e-12)),
             })  # fmt: skip
+        if not has_dsr:
+            for col in ("dSR (%)", "dSR lo", "dSR hi", "dSR - DV", "dSR - DV lo", "dSR - DV hi",
+                        "p dSR (bootstrap)"):  # fmt: skip
+                if col in row:
+                    row[col] = math.nan
         rows.append(row)
-    return pd.DataFrame(rows)
+    out = pd.DataFrame(rows)
+    out.attrs.update(has_dsr=has_dsr, like_paper=like_paper)
+    return out
 
 
 def table2_paired(ev: pd.DataFrame, world: str = "maze", fraction: float | None = None):

@@ -197,8 +197,14 @@ def _headline(ev):
         "biased up, the union of the percentile and basic intervals). SR - DV and dSR - DV: "
         "the differences from "
         "egoTEB with their bootstrap intervals; p McNemar: exact test on all pooled pairs; "
-        "p dSR: two-sided bootstrap. Paper: SR 85.2 -> 96.3 %, dSR 19.5 -> 3.5 % (7D), dSR 6 % "
-        f"(2D). The 2D NavTuner here is {t['tuner'].iloc[1] if len(t) > 1 else '-'}.",
+        "p dSR: two-sided bootstrap. "
+        + ("Paper: SR 85.2 -> 96.3 %, dSR 19.5 -> 3.5 % (7D), dSR 6 % (2D). "
+           if t.attrs.get("like_paper") else
+           "The paper's numbers (means over its five scenes) are left out beside this mean over "
+           f"{int(t['scenes'].iloc[0])}. ")
+        + ("" if t.attrs.get("has_dsr") else
+           "dSR is left out: every scene was run at one obstacle level only. ")
+        + f"The 2D NavTuner here is {t['tuner'].iloc[1] if len(t) > 1 else '-'}.",
         figure="headline",
         tables=[
             Table(

@@ -61,10 +61,24 @@ def test_headline_means_and_differences_by_hand(ev):
         assert t.loc[s, "SR lo"] <= t.loc[s, "SR (%)"] <= t.loc[s, "SR hi"]
         assert t.loc[s, "dSR lo"] <= t.loc[s, "dSR (%)"] <= t.loc[s, "dSR hi"]
     assert t.loc["7D NavTuner", "dSR - DV hi"] < 0  # a 35-point drop on 10 seeds is clear
-    assert (
-        t.loc["7D NavTuner", "paper SR (%)"] == 96.3
-        and t.loc["egoTEB (DV)", "paper dSR (%)"] == 19.5
-    )
+    # Two scenes here: the paper's five-scene means are not set beside them.
+    assert t[["paper SR (%)", "paper dSR (%)"]].isna().all().all()
+
+
+def test_the_papers_numbers_stand_beside_a_five_scene_mean(tmp_path):
+    eps = []
+    for world in ("maze", "campus", "sector", "office"):
+        for layout in ((0, 1) if world == "maze" else (None,)):
+            for tuner, k in zip(TUNERS, (6, 7, 9), strict=True):
+                for fraction in (0.0, 1.0):
+                    for seed in range(4):
+                        kw = {"layout": layout} if layout is not None else {}
+                        eps.append(({}, *make_episode(world=world, fraction=fraction, tuner=tuner,
+                                                      seed=seed, outcome="success" if seed < k * 0.4 else "collision", **kw)))  # fmt: skip
+    ev = metrics.evaluation_rows(analysis.load([write_run(tmp_path / "five", eps)]))
+    t = headline.headline(ev, boot=50).set_index("system")
+    assert t["scenes"].iloc[0] == 5
+    assert t.loc["7D NavTuner", "paper SR (%)"] == 96.3 and t.loc["egoTEB (DV)", "paper dSR (%)"] == 19.5
 
 
 def test_headline_is_none_without_a_navtuner(ev):
@@ -118,5 +132,6 @@ def test_one_level_per_world_gives_a_headline_without_dsr_and_a_figure(tmp_path)
     t = headline.headline(ev, boot=100).set_index("system")
     assert t.loc["egoTEB (DV)", "SR (%)"] == pytest.approx((40 + 80) / 2)
     assert np.isnan(t["dSR (%)"]).all()
+    assert t["p dSR (bootstrap)"].isna().all()  # no p for a spread that is not there (it printed 0.0)
     fig = figures.headline(t.reset_index())  # drawn, the dSR panel says why it is empty
     assert "needs 2+ levels per world" in [x.get_text() for x in fig.axes[1].texts]
