@@ -14,6 +14,8 @@ importing `analysis` stays light.
 
 from __future__ import annotations
 
+import textwrap
+
 import numpy as np
 import pandas as pd
 
@@ -507,9 +509,10 @@ def paired_forest(t: pd.DataFrame, reference: str = "DV"):
             color = style.tuner_color(r["tuner"])
             ax.plot([100 * r["diff_lo"], 100 * r["diff_hi"]], [yi, yi], color=color, lw=1.5)
             ax.plot(100 * r["diff"], yi, "o", color=color, ms=4)
-            mark = "*" if r["p_mcnemar"] < 0.05 else ""
-            ax.annotate(f"p {r['p_mcnemar']:.2f}{mark}", (1.0, yi), xycoords=("axes fraction", "data"),
-                        xytext=(3, 0), textcoords="offset points", va="center", fontsize=6)  # fmt: skip
+            p = tables.p_text(r["p_mcnemar"])
+            ax.annotate(f"p {p}" if p.startswith("<") else f"p = {p}", (1.0, yi),
+                        xycoords=("axes fraction", "data"), xytext=(3, 0),
+                        textcoords="offset points", va="center", fontsize=6)  # fmt: skip
         ax.axvline(0, color="0.4", lw=0.8)
 
         def label(r) -> str:
@@ -518,7 +521,12 @@ def paired_forest(t: pd.DataFrame, reference: str = "DV"):
                     f"{style.tuner_style(r['tuner']).short}{vs} (n={r['n_pairs']})")  # fmt: skip
 
         ax.set_yticks(y, [label(r) for _, r in t.iterrows()], fontsize=6)
-        ax.set_xlabel(f"SR(tuner) - SR({reference}) [points], 95 % paired interval")
+        names = list(dict.fromkeys([*t["tuner"], *(t["reference"] if "reference" in t else [])]))
+        key = "; ".join(f"{style.tuner_style(n).short} = {style.tuner_label(n)}" for n in names
+                        if style.tuner_style(n).short != style.tuner_label(n))  # fmt: skip
+        note = textwrap.fill(f"p: exact McNemar test on the discordant pairs; n: pairs. {key}", 120)
+        ax.set_xlabel(f"SR(tuner) - SR({reference}) [points], 95 % paired interval\n{note}",
+                      fontsize=6)  # fmt: skip
     return fig
 
 
