@@ -2,13 +2,15 @@
 # schema (navtuner_cli/config.py) validates keys and types.
 defaults:
   - navtuner_schema
-  - world: maze
   - obstacles: default
   - robot: kinematic
   - sensor: kinect
   - planner: egoteb
   - tuner: fixed
   - episode: default
+  # After planner and episode: a world may set their values as its own defaults
+  # (world=barn: BARN's goal radius and time limit).
+  - world: maze
   - executor: local
   - sweep: default
   - collect: default

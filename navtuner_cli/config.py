@@ -445,6 +445,9 @@ def _world_rules() -> dict[str, Rule]:
         "world.max_obstacles": Int(0),
         "world.data": TEXT,
         "world.resolution": Real(gt=0.0, hi=1.0),
+        "world.index": Int(0),  # its upper end is the data's: worlds.barn.load_world
+        "world.start_jitter": NONNEG,
+        "world.yaw_jitter": Real(0.0, 180.0),
         "obstacles.count": Int(0, null=True),
         "obstacles.fraction": FRACTION,
         "obstacles.rho": rho,

@@ -17,7 +17,7 @@ from typing import Any
 
 @dataclass
 class WorldSpec:
-    name: str = "maze"  # maze | campus | sector | office
+    name: str = "maze"  # maze | campus | sector | office | barn
     layout: int = 0  # maze wall configuration; 0 is the training maze
     size: float = 20.0  # maze side [m]
     block: float = 0.5  # wall block side [m]
@@ -26,6 +26,12 @@ class WorldSpec:
     max_obstacles: int = 200  # the world's 100 % obstacle quantity
     data: str = ""  # data file of a fixed world (under conf/world/data), empty for maze
     resolution: float = 0.05  # occupancy grid / costmap resolution [m]
+    # BARN only (world=barn): which of its worlds, and the start pose's jitter drawn from
+    # the seed, uniform in +-start_jitter [m] per axis and +-yaw_jitter [deg]. Added
+    # later: see ADDED_FIELDS.
+    index: int = 0
+    start_jitter: float = 0.0
+    yaw_jitter: float = 0.0
 
 
 @dataclass
@@ -249,6 +255,9 @@ ADDED_FIELDS: tuple[tuple[tuple[str, ...], str, Any], ...] = (
     (("tuner", "supervised"), "patience", None),
     (("tuner", "supervised"), "min_delta", 0.0),
     (("tuner", "dqn"), "train_seed", None),
+    (("world",), "index", 0),
+    (("world",), "start_jitter", 0.0),
+    (("world",), "yaw_jitter", 0.0),
 )
 
 

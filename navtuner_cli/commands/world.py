@@ -140,13 +140,18 @@ def info(
         typer.echo(json.dumps(out))
         return
     xmin, ymin, xmax, ymax = world.bounds
-    dens = (
-        f"{world.rho:g} m"
-        if world.placement == "uniform"
-        else ("per region " + ", ".join(f"{v:g}" for v in world.rho_regions.ravel()))
-    )
+    if world.placement == "uniform":
+        dens = f"{world.rho:g} m"
+    elif world.rho_regions is None:
+        dens = "none (the world's own obstacles)"
+    else:
+        dens = "per region " + ", ".join(f"{v:g}" for v in world.rho_regions.ravel())
+    if world.index is not None:
+        head = f" (index {world.index})"
+    else:
+        head = f" (layout {world.layout})" if world.name == "maze" else ""
     lines = [
-        f"world      {world.name}" + (f" (layout {world.layout})" if world.name == "maze" else ""),
+        f"world      {world.name}{head}",
         f"seed       {world.seed}",
         f"size       {xmax - xmin:g} m x {ymax - ymin:g} m, bounds [{xmin:g}, {ymin:g}, {xmax:g}, {ymax:g}]",
         f"walls      {len(world.walls)} rectangles (known map)",
@@ -156,6 +161,13 @@ def info(
         f"start      x {world.start[0]:.2f} m, y {world.start[1]:.2f} m, yaw {world.start[2]:.2f} rad",
         f"goal       x {world.goal[0]:.2f} m, y {world.goal[1]:.2f} m",
     ]
+    if world.reference is not None:
+        from navtuner_cli.worlds.barn import path_length
+
+        lines.append(
+            f"reference  the world's own path, {len(world.reference)} points, "
+            f"{path_length(world.reference):.2f} m"
+        )
     lines.append(
         "difficulty "
         + ", ".join(

@@ -34,6 +34,9 @@ GOAL_RADIUS = 1.0  # success: the robot centre within this of the goal [m]
 TIME_LIMIT = 100.0  # [s], counted from the clock start
 CLOCK_START_DISTANCE = 0.1  # the clock starts once the robot is this far from its start [m]
 REFERENCE_SPEED = 2.0  # the metric's optimal time is the path length at this speed [m/s]
+# The start box: between the centres of its outer columns and back row, up to the
+# field's first row (y = 5 m); a jittered start stays inside it.
+START_BOX = (-4.425, 0.075, -0.075, 5.0)  # xmin, ymin, xmax, ymax [m]
 # What the simulation covers: the start box and field (x -4.5 to 0 m, y 0 to 9.6 m)
 # with 1.5 m around them and 2 m beyond the goal.
 BOUNDS = (-6.0, -1.0, 1.5, 15.0)

@@ -22,6 +22,7 @@ OBSTACLE_TYPES: dict[str, tuple[str, float]] = {
     "box_015": ("box", 0.15),
     "cylinder_d030": ("cylinder", 0.30),
     "cylinder_d010": ("cylinder", 0.10),
+    "cylinder_d015": ("cylinder", 0.15),  # BARN's cylinders, r = 0.075 m
 }
 
 # Minimum inter-obstacle distances of the study [m] (REFERENCE section 3).
@@ -73,11 +74,18 @@ class World:
     # Density regions: a rectangle split into rho_regions.shape cells (rows = y).
     region_area: tuple[float, float, float, float] | None = None
     rho_regions: np.ndarray | None = None  # (ny, nx) rho [m] per region
+    # A benchmark world's own reference path, (K, 2) [m] (BARN's path file), whose
+    # length sets the benchmark's score; l_min, SPL and the difficulty metrics keep the
+    # true-map shortest path of every world. `index`: the world's index in its dataset.
+    reference: np.ndarray | None = None
+    index: int | None = None
 
     def __post_init__(self) -> None:
         self.walls = np.asarray(self.walls, dtype=float).reshape(-1, 4)
         self.holes = np.asarray(self.holes, dtype=float).reshape(-1, 4)
         self.zones = np.asarray(self.zones, dtype=float).reshape(-1, 4)
+        if self.reference is not None:
+            self.reference = np.asarray(self.reference, dtype=float).reshape(-1, 2)
         if self.true_walls is None:
             self.true_walls = self.walls.copy()
         else:
@@ -147,7 +155,7 @@ class World:
                 "area": [float(v) for v in self.region_area],
                 "rho": [[float(v) for v in row] for row in self.rho_regions],
             }
-        return {
+        out = {
             "world": self.name,
             "layout": int(self.layout),
             "seed": int(self.seed),
@@ -167,3 +175,8 @@ class World:
             "zones": rects(self.zones),
             "density": density,
         }
+        if self.index is not None:
+            out["index"] = int(self.index)
+        if self.reference is not None:
+            out["reference"] = [[float(v) for v in p] for p in self.reference]
+        return out

@@ -13,10 +13,15 @@ for bit, in any process):
 6. a path check on the inflated true map; if start and goal got separated,
    another pair is drawn in one free component, and if none is found the
    obstacles are placed anew (bounded; a NavTunerError when it never works).
+
+A BARN world (`world=barn`, `navtuner_cli.worlds.barn`) takes none of these steps:
+its cylinders, goal and reference path come from the data file, and the seed
+draws only the start pose's jitter, from its own stream.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -25,8 +30,8 @@ from scipy.spatial import cKDTree
 
 from navtuner_cli.errors import NavTunerError
 from navtuner_cli.spec import EpisodeSpec, ObstacleSpec, WorldSpec
-from navtuner_cli.worlds import raster
-from navtuner_cli.worlds.base import World
+from navtuner_cli.worlds import barn, raster
+from navtuner_cli.worlds.base import Obstacle, World
 from navtuner_cli.worlds.grid import Grid
 from navtuner_cli.worlds.maze import HOLE_FRACTION, choose_holes, maze_blocks, merge_blocks
 from navtuner_cli.worlds.obstacles import (
@@ -40,6 +45,7 @@ from navtuner_cli.worlds.obstacles import (
 from navtuner_cli.worlds.scene_data import FixedWorldData, goal_choices, load_world_data
 
 _EPISODE_TAG = 0x776F726C  # "worl": keeps world draws apart from other users of the seed
+_BARN_TAG = 0x6261726E  # "barn": the start jitter's stream
 
 # Maze start/goal rules (REFERENCE section 3, and the authors' generator, which
 # measured the wall distance to wall block centres).
@@ -130,7 +136,7 @@ def _maze_scene(world: WorldSpec, obstacles: ObstacleSpec, requested: int, rho_r
 def _fixed_scene(world: WorldSpec) -> _Scene:
     if not world.data:
         raise NavTunerError(
-            f"unknown world {world.name!r}: use maze, campus, sector or office "
+            f"unknown world {world.name!r}: use maze, campus, sector, office or barn "
             "(a fixed world needs world.data)"
         )
     data = load_world_data(world.data)
@@ -237,12 +243,73 @@ def _draw_fixed_pair(scene, labels, grid, obstacles, clearance, rng, first: bool
     return None
 
 
+def _barn_world(world: WorldSpec, obstacles: ObstacleSpec, seed: int, robot_radius: float) -> World:
+    """BARN world `world.index`: its cylinders (unknown to the robot: the known map has
+    no walls), its start pose jittered from the seed, its goal and reference path."""
+    if requested_count(obstacles, world.max_obstacles) > 0:
+        raise NavTunerError(
+            "world barn holds its own obstacles: leave obstacles.count null and "
+            "obstacles.fraction 0"
+        )
+    data = barn.load_world(world.data or barn.DATA_FILE, int(world.index))
+    if not 0.0 <= float(world.yaw_jitter) <= 180.0 or float(world.start_jitter) < 0.0:
+        raise NavTunerError(
+            f"world.start_jitter must be >= 0 and world.yaw_jitter in [0, 180], got "
+            f"{world.start_jitter} and {world.yaw_jitter}"
+        )
+    # Its own stream: the jitter of a seed is the same whatever else the world draws.
+    rng = np.random.default_rng(
+        np.random.SeedSequence([int(seed), int(world.index), _EPISODE_TAG, _BARN_TAG])
+    )
+    j, jy = float(world.start_jitter), math.radians(float(world.yaw_jitter))
+    dx, dy = rng.uniform(-j, j, size=2)
+    dyaw = rng.uniform(-jy, jy)
+    sx, sy, syaw = barn.START
+    start = (float(sx + dx), float(sy + dy), float(syaw + dyaw))
+    size = 2.0 * data.radius
+    obstacles_ = [Obstacle("cylinder_d015", float(x), float(y), size) for x, y in data.cylinders]
+    gap = np.hypot(data.cylinders[:, 0] - start[0], data.cylinders[:, 1] - start[1]) - data.radius
+    bx0, by0, bx1, by1 = barn.START_BOX
+    if not (bx0 < start[0] < bx1 and by0 < start[1] < by1) or (
+        len(gap) and gap.min() <= robot_radius
+    ):
+        raise NavTunerError(
+            f"the jittered start ({start[0]:.3f}, {start[1]:.3f}) leaves BARN's start box or "
+            f"touches a cylinder of world {world.index}: lower world.start_jitter "
+            f"({world.start_jitter})"
+        )
+    n = len(obstacles_)
+    w = World(
+        name=world.name,
+        bounds=barn.BOUNDS,
+        walls=np.zeros((0, 4)),
+        obstacles=obstacles_,
+        start=start,
+        goal=(float(barn.GOAL[0]), float(barn.GOAL[1])),
+        seed=int(seed),
+        requested=n,
+        placed=n,
+        layout=int(world.layout),
+        rho=None,
+        placement="fixed",
+        meta={"resolution": float(world.resolution)},
+        reference=data.path.copy(),
+        index=int(world.index),
+    )
+    dgrid = raster.empty_grid(w.bounds, DENSITY_GRID_RESOLUTION)
+    dgrid.data = np.full(dgrid.shape, np.nan)  # no density regions: BARN places nothing at random
+    w.density = dgrid
+    return w
+
+
 def build_world(
     world: WorldSpec, obstacles: ObstacleSpec, seed: int, robot_radius: float = 0.177
 ) -> World:
     """The world of one episode; same arguments => same world."""
     validate_obstacles(obstacles)
     _validate_world(world, seed, robot_radius)
+    if world.name == "barn":
+        return _barn_world(world, obstacles, seed, robot_radius)
     requested = requested_count(obstacles, world.max_obstacles)
     # One independent stream per stage: a stage's draws do not shift when an
     # earlier stage draws more or less (e.g. the same seed keeps its start/goal

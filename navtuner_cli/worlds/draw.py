@@ -9,11 +9,20 @@ _TYPE_COLOURS = {
     "box_015": "#ff7f0e",
     "cylinder_d030": "#2ca02c",
     "cylinder_d010": "#9467bd",
+    "cylinder_d015": "#2765b8",
 }
 
 
 
 def _title(world) -> str:
+    if world.index is not None:  # a benchmark world: its obstacles are the dataset's
+        from navtuner_cli.worlds.barn import path_length
+
+        ref = "" if world.reference is None else f" | reference {path_length(world.reference):.2f} m"
+        return (
+            f"{world.name} world {world.index} | seed {world.seed}\n"
+            f"obstacles: {world.placed} (the world's own){ref}"
+        )
     dens = f"rho {world.rho:g} m" if world.placement == "uniform" else "rho per region"
     head = f"{world.name}" + (f" layout {world.layout}" if world.name == "maze" else "")
     return (
@@ -91,6 +100,13 @@ def draw_world(world, ax) -> None:
             PatchCollection(patches, facecolor=colour, edgecolor="k", lw=0.3, zorder=3)
         )
         handles.append(Patch(facecolor=colour, edgecolor="k", label=f"{t} ({len(patches)})"))
+    if world.reference is not None and len(world.reference):
+        ref = world.reference
+        # The dataset's own path (BARN's path file: its length sets the score); the
+        # episode picture adds the true-map shortest path as "reference path".
+        label = "dataset path (score)"
+        ax.plot(ref[:, 0], ref[:, 1], color="#ff7f0e", lw=1.2, ls=":", zorder=4, label=label)
+        handles.append(Line2D([], [], color="#ff7f0e", lw=1.2, ls=":", label=label))
     sx, sy, syaw = world.start
     ax.plot([sx], [sy], marker="o", ms=9, color="#2ca02c", mec="k", zorder=5)
     ax.annotate(

@@ -92,6 +92,40 @@ def test_render_every_world_writes_a_png(tmp_path, monkeypatch, world):
     assert share["start"] > 0 and share["goal"] > 0, share
 
 
+def test_barn_info_json_has_its_index_reference_path_and_difficulty():
+    r = _run("info", "world=barn", "world.index=0", "--json")
+    assert r.exit_code == 0, r.output
+    d = json.loads(r.stdout)
+    assert d["world"] == "barn" and d["index"] == 0 and d["placed"] == len(d["obstacles"]) == 209
+    assert d["walls"] == [] and d["goal"] == [-2.25, 13.0]
+    assert d["reference"][0] == [-2.25, 3.0] and d["reference"][-1] == [-2.25, 13.0]
+    diff = d["difficulty"]
+    assert all(v is not None for v in diff.values()), diff
+    assert diff["tortuosity"] >= 1.0 and 0.0 < diff["distance_closest_obstacle"] < 5.5
+    text = _run("info", "world=barn", "world.index=0").stdout
+    assert "barn (index 0)" in text and "reference  the world's own path, 45 points, 13.59 m" in text
+
+
+def test_barn_render_draws_the_cylinders_start_and_goal_where_they_are(tmp_path, monkeypatch):
+    overrides = ["world=barn", "world.index=250"]
+    img, fig = _render_and_keep_the_figure(monkeypatch, tmp_path, overrides, dpi=100)
+    w = _build_world(overrides)
+    xmin, ymin, xmax, ymax = w.bounds
+    box = fig.axes[0].get_position()
+    height, width = img.shape[:2]
+
+    def pixel(x, y):
+        col = (box.x0 + box.width * (x - xmin) / (xmax - xmin)) * width
+        row = height - (box.y0 + box.height * (y - ymin) / (ymax - ymin)) * height
+        return img[int(row), int(col)]
+
+    cylinder = (0x27 / 255, 0x65 / 255, 0xB8 / 255)
+    hits = [_near(pixel(o.x, o.y), cylinder) for o in w.obstacles]
+    assert np.mean(hits) > 0.9, np.mean(hits)
+    assert _near(pixel(*w.start[:2]), START) and _near(pixel(*w.goal[:2]), GOAL)
+    assert any(_near(pixel(x, y), FREE[0]) for x, y in [(-5.5, 12.0), (1.0, 2.0)])
+
+
 def _build_world(overrides):
     from navtuner_cli.commands import world as world_cmd
 
@@ -162,6 +196,8 @@ def test_render_draws_walls_free_space_start_and_goal_where_they_are(tmp_path, m
         (["obstacles.types=[barrel]"], "obstacles.types[0] must be one of"),
         (["obstacles.count=200", "obstacles.rho=1.5", "obstacles.strict=true"], "only"),
         (["obstacles.colour=red"], "colour"),
+        (["world=barn", "world.index=300"], "world.index must be in 0..299"),
+        (["world=barn", "obstacles.count=5"], "world barn holds its own obstacles"),
     ],
 )
 def test_bad_input_exits_2_with_one_line_and_no_file(tmp_path, overrides, match):
