@@ -32,6 +32,10 @@ RESULT_COLUMNS = (
     "wall_time",
     "obstacles_requested",
     "obstacles_placed",
+    # BARN's per-run score and AT [s] (navtuner_cli.worlds.barn); NaN for other worlds
+    # and for results recorded before them.
+    "barn_score",
+    "barn_time",
 )
 PARAM_COLUMNS = tuple(f"param.{n}" for n in P.NAMES)
 # BARN world difficulty (navtuner_cli.worlds.difficulty); NaN for results recorded before it.
@@ -42,6 +46,7 @@ STANDARD_COLUMNS = (
     "status",
     "world",
     "layout",
+    "world_index",  # world.index: a BARN world's index (0 elsewhere; NaN before it existed)
     "tuner",
     "tuner_kind",
     "tuner_model",
@@ -60,6 +65,7 @@ STANDARD_COLUMNS = (
 )
 _NUMERIC = (
     "layout",
+    "world_index",
     "seed",
     "rho",
     "fraction",
@@ -73,6 +79,8 @@ _NUMERIC = (
     "wall_time",
     "obstacles_requested",
     "obstacles_placed",
+    "barn_score",
+    "barn_time",
     *DIFFICULTY_COLUMNS,
     "finished_at",
 )
@@ -163,6 +171,7 @@ def episode_row(record: dict, run: str) -> dict:
         status=record["status"],
         world=world.get("name"),
         layout=world.get("layout"),
+        world_index=world.get("index"),
         tuner=tuner.get("name"),
         tuner_kind=tuner.get("kind"),
         tuner_model=tuner.get("model") or None,

@@ -585,6 +585,7 @@ def _orchestration_rules() -> dict[str, Rule]:
         "episode.tuner_period": POS,
         "episode.no_progress_timeout": NONNEG,
         "episode.record_trace": FLAG,
+        "episode.clock_start_distance": NONNEG,
         "executor.kind": OneOf("local", "dask"),
         "executor.n_jobs": Int(0),
         "executor.backend": OneOf("loky", "multiprocessing"),

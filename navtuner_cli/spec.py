@@ -202,6 +202,10 @@ class EpisodeSettings:
     tuner_period: float = 2.0  # tuner call period [s]; first call at one period
     no_progress_timeout: float = 0.0  # [s] end as `stuck` without progress; 0 disables
     record_trace: bool = True  # keep the driven path and the parameter trace
+    # > 0: the run's clock starts once the robot is this far from its start (BARN's
+    # rule, 0.1 m), and `timeout` counts from then; 0: from the episode's start. Added
+    # later: see ADDED_FIELDS.
+    clock_start_distance: float = 0.0
 
 
 @dataclass
@@ -258,6 +262,7 @@ ADDED_FIELDS: tuple[tuple[tuple[str, ...], str, Any], ...] = (
     (("world",), "index", 0),
     (("world",), "start_jitter", 0.0),
     (("world",), "yaw_jitter", 0.0),
+    (("episode",), "clock_start_distance", 0.0),
 )
 
 

@@ -26,6 +26,7 @@ from navtuner_cli.nav.reference import reference_path
 from navtuner_cli.params import Params, planner_params
 from navtuner_cli.spec import EpisodeSpec
 from navtuner_cli.tuners.base import Observation, Tuner, TunerContext
+from navtuner_cli.worlds import barn
 from navtuner_cli.worlds.base import World
 from navtuner_cli.worlds.build import world_from_spec
 from navtuner_cli.worlds.difficulty import measure
@@ -268,6 +269,13 @@ class EpisodeLoop:
         self._decided = -1  # the cycle whose decision has been handed out
         self._last_scan = None
         self._closed = False
+        # The run's clock (episode.clock_start_distance, BARN's rule): it starts at the
+        # sim time the robot is first that far from its start pose, interpolated within
+        # the local cycle; None until then. Without the rule it starts at 0.
+        self._clock_distance = float(spec.episode.clock_start_distance)
+        self.clock_start: float | None = 0.0 if self._clock_distance <= 0.0 else None
+        self._start_xy = (float(sim.pose[0]), float(sim.pose[1]))
+        self._last_offset = 0.0  # distance from the start pose at the last cycle's end [m]
 
     def next_decision(self) -> Observation | None:
         """Run until a tuner decision is due; its observation, or None once the episode ended."""
@@ -324,6 +332,8 @@ class EpisodeLoop:
         self.timing["physics"] += time.perf_counter() - p0
         pose = sim.pose
         self.path.append([round(sim.time, 6), float(pose[0]), float(pose[1])])
+        if self.clock_start is None:
+            self._start_clock(t, float(pose[0]), float(pose[1]))
         self._cycle += 1
         if ended:
             self.done = True
@@ -340,6 +350,20 @@ class EpisodeLoop:
         if stuck_after > 0 and sim.time - self._last_progress_t >= stuck_after:
             self.outcome = "stuck"
             self.done = True
+
+    def _start_clock(self, t0: float, x: float, y: float) -> None:
+        """Start the run's clock if the robot, at (x, y) at the end of the cycle that
+        began at `t0`, is now `clock_start_distance` from its start; the timeout then
+        counts from the clock's start."""
+        d1 = math.hypot(x - self._start_xy[0], y - self._start_xy[1])
+        d0, self._last_offset = self._last_offset, d1
+        if d1 < self._clock_distance:
+            return
+        t1 = float(self.sim.time)
+        frac = (self._clock_distance - d0) / (d1 - d0) if d1 > d0 else 1.0
+        self.clock_start = t0 + min(max(frac, 0.0), 1.0) * (t1 - t0)
+        period = self.sub_steps * self.spec.robot.dt
+        self.max_cycles = int(math.ceil((self.clock_start + self.spec.episode.timeout) / period))
 
     @property
     def pose(self) -> np.ndarray:
@@ -364,9 +388,20 @@ class EpisodeLoop:
         timings = dict(self.timing)
         timings.update({k: v for k, v in nav.timers.total.items()})
         outcome, length = self.outcome, self.length
+        clock = self.clock_start
+        # AT: time on the run's clock (the whole episode while the clock never started).
+        run_time = self._final_time - (clock if clock is not None else 0.0)
+        if outcome == "success" and run_time > spec.episode.timeout:
+            outcome = "timeout"  # reached the goal in the last cycle, after the limit
         spl = 0.0
         if outcome == "success" and math.isfinite(l_min) and l_min > 0:
             spl = l_min / max(length, l_min)
+        barn_score = barn_time = None
+        if getattr(world, "reference", None) is not None:  # a benchmark world's own path
+            barn_time = float(run_time)
+            barn_score = barn.score(
+                outcome == "success", barn.path_length(world.reference), run_time
+            )
         timings["wall"] = time.perf_counter() - wall0
         result = EpisodeResult(
             outcome=outcome,
@@ -384,6 +419,9 @@ class EpisodeLoop:
             obstacles_requested=int(world.requested),
             obstacles_placed=int(world.placed),
             difficulty=dict(difficulty),
+            barn_score=barn_score,
+            barn_time=barn_time,
+            clock_start=None if clock is None else float(clock),
             param_trace=self.trace,
             path=self.path if spec.episode.record_trace else [],
             extra={"timing": timings, "replan_ms": [1e3 * d for d in nav.timers.replans]},

@@ -27,6 +27,13 @@ class EpisodeResult:
     # BARN difficulty metrics of the world along the reference path
     # (navtuner_cli.worlds.difficulty.METRICS); empty in results recorded before them.
     difficulty: dict = field(default_factory=dict)
+    # BARN's score, success * OT / clip(AT, 2 OT, 8 OT), and AT [s], the time on the
+    # run's clock, for worlds with their own reference path (world=barn); None otherwise.
+    barn_score: float | None = None
+    barn_time: float | None = None
+    # Sim time the run's clock started [s] (episode.clock_start_distance); 0 without
+    # that rule; None if the robot never moved that far.
+    clock_start: float | None = 0.0
     param_trace: list[dict] = field(default_factory=list)  # {"t": s, **params} per tuner call
     path: list[list[float]] = field(default_factory=list)  # [t, x, y] samples (record_trace)
     extra: dict = field(default_factory=dict)  # per-component timings and other details

@@ -73,13 +73,14 @@ def test_the_preset_sets_barn_run_rules_as_defaults_that_overrides_beat():
     assert spec.world.name == "barn" and spec.world.index == 42
     assert spec.planner.goal_tolerance == barn.GOAL_RADIUS == 1.0
     assert spec.episode.timeout == barn.TIME_LIMIT == 100.0
+    assert spec.episode.clock_start_distance == barn.CLOCK_START_DISTANCE == 0.1
     assert (spec.world.start_jitter, spec.world.yaw_jitter) == (0.05, 3.0)
     spec = load_spec(["world=barn", "episode.timeout=60", "planner.goal_tolerance=0.5"])
     assert spec.episode.timeout == 60.0 and spec.planner.goal_tolerance == 0.5
     # other worlds keep their own rules, and their episode keys (see test_episode_key)
     maze = load_spec([])
     assert maze.episode.timeout == 300.0 and maze.planner.goal_tolerance == 0.1
-    assert maze.world.index == 0
+    assert maze.episode.clock_start_distance == 0.0 and maze.world.index == 0
 
 
 def test_world_from_spec_builds_the_composed_world():
