@@ -3,13 +3,14 @@
 defaults:
   - navtuner_schema
   - obstacles: default
-  - robot: kinematic
   - sensor: kinect
   - planner: egoteb
   - tuner: fixed
   - episode: default
-  # After planner and episode: a world may set their values as its own defaults
-  # (world=barn: BARN's goal radius and time limit).
+  # After planner and episode: a robot or a world may set their values as its own
+  # defaults (robot=jackal: its obstacle distance; world=barn: BARN's goal radius
+  # and time limit).
+  - robot: kinematic
   - world: maze
   - executor: local
   - sweep: default
