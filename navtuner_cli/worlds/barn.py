@@ -97,6 +97,18 @@ def score(success: bool, length: float, actual_time: float) -> float:
     return ot / min(max(float(actual_time), 2.0 * ot), 8.0 * ot)
 
 
+def score_bound(length: float, max_v: float, start_jitter: float = 0.0) -> float:
+    """The best score a robot whose top speed is `max_v` [m/s] can reach on a world whose
+    reference path is `length` [m]: from where the clock starts (CLOCK_START_DISTANCE
+    from a start up to `start_jitter` [m] off per axis) to the goal circle is at least
+    the straight line, so AT >= that distance / max_v. A robot slower than
+    REFERENCE_SPEED / 2 never reaches the 0.5 cap (AT <= 2 OT)."""
+    dx, dy = GOAL[0] - START[0], GOAL[1] - START[1]
+    reach = math.hypot(dx, dy) - math.hypot(start_jitter, start_jitter)
+    reach -= GOAL_RADIUS + CLOCK_START_DISTANCE
+    return score(True, length, reach / float(max_v))
+
+
 @dataclass(frozen=True, eq=False)
 class BarnWorld:
     index: int

@@ -44,3 +44,12 @@ def test_the_mapping_and_length_of_a_path():
     assert xy.ravel().tolist() == pytest.approx([-4.575, 5.075, -0.225, 9.425], abs=1e-12)
     assert barn.path_length([[0, 0], [3, 4], [3, 5]]) == 6.0
     assert barn.path_length([[1, 1]]) == 0.0
+
+
+def test_the_best_score_a_robot_of_some_top_speed_can_reach():
+    # from the clock start to the goal circle: 10 - 0.1 - 1 = 8.9 m at least
+    assert barn.score_bound(12.0, 0.5) == pytest.approx(6.0 / (8.9 / 0.5))
+    # a jitter of 5 cm per axis can bring the start 7.07 cm nearer
+    assert barn.score_bound(12.0, 0.5, 0.05) == pytest.approx(6.0 / ((8.9 - 0.05 * 2**0.5) / 0.5))
+    assert barn.score_bound(12.0, 2.0) == 0.5  # 4.45 s < 2 OT = 12 s: the cap
+    assert barn.score_bound(12.0, 0.1) == 0.125  # 89 s > 8 OT = 48 s: the floor
