@@ -64,6 +64,9 @@ def test_wheel_carries_packages_and_configs(wheel):
     names = set(zipfile.ZipFile(wheel).namelist())
     assert "navtuner_cli/conf/config.yaml" in names
     assert "navtuner_cli/conf/world/data/office.yaml" in names
+    # BARN's data travels with its licence and credit
+    for name in ("barn_worlds.json.gz", "LICENSE", "README.md"):
+        assert f"navtuner_cli/conf/world/data/barn/{name}" in names
     assert "analysis/__init__.py" in names
     assert not any(n.startswith("tests/") for n in names)
 
