@@ -34,6 +34,7 @@ rates:
   evaluate:campus@300: 0.240
   evaluate:sector@300: 0.247
   evaluate:office@300: 0.437
+  evaluate:barn@100: 0.193  # DV, the mean of 50 BARN test runs (barn_dv10, docs/barn.md)
   evaluate:maze@40: 1.2
   evaluate:campus@40: 1.2
   evaluate:sector@40: 1.2

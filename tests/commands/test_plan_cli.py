@@ -42,6 +42,17 @@ def test_sweep_plan_counts_what_is_done(tmp_path, capsys):
     assert code == 0 and "0 done, 3 to run" in out and "(replacing the sweep there)" in out
 
 
+def test_the_barn_protocol_plan(tmp_path, capsys):
+    runs = tmp_path / "runs"
+    code, out, err = _run(["sweep", "--plan", f"paths.runs_dir={runs}", "experiment=barn",
+                           "executor.n_jobs=2"], capsys)  # fmt: skip
+    assert code == 0, err
+    assert out.startswith("sweep barn: 500 episodes (50 cells x 10 seeds), 0 done, 500 to run")
+    assert "500 episodes at evaluate:barn@100: 0.193 s each (reference)" in out
+    assert "projected: 48 s here (2 local workers)" in out  # 500 x 0.193 / 2 = 48.25 s
+    assert _written(runs) == []
+
+
 def test_multirun_plan_is_refused(tmp_path, capsys):
     code, _, err = _run(["sweep", "--plan", "-m", "tuner=fixed,oracle"], capsys)
     assert code == 2 and "--plan plans one sweep" in err
