@@ -33,7 +33,7 @@ def test_plot_writes_a_png(tmp_path):
 @pytest.mark.parametrize(
     "args, words",
     [
-        (["world=nope"], "choose one of: campus, maze, office, sector"),
+        (["world=nope"], "choose one of: barn, campus, maze, office, sector"),
         (["planner.nope=1"], "nope"),
         (["obstacles.rho=0.8", "obstacles.fraction=0.5"], "obstacles.rho"),
         (["tuner=classifier_mlp", "tuner.model=/nonexistent/model.pt"], "model"),
