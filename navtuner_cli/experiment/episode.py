@@ -184,7 +184,7 @@ def episode_world(spec: EpisodeSpec) -> WorldSetup:
     world = world_from_spec(spec)
     ref_path, l_min = episode_reference(spec, world)
     for a in (world.walls, world.holes, world.zones, world.true_walls, world.rho_regions,
-              ref_path, getattr(world.density, "data", None)):  # fmt: skip
+              ref_path, getattr(world.density, "data", None), world.reference):  # fmt: skip
         if isinstance(a, np.ndarray):
             a.setflags(write=False)
     setup = WorldSetup(spec, world, ref_path, l_min)
@@ -391,8 +391,11 @@ class EpisodeLoop:
         clock = self.clock_start
         # AT: time on the run's clock (the whole episode while the clock never started).
         run_time = self._final_time - (clock if clock is not None else 0.0)
-        if outcome == "success" and run_time > spec.episode.timeout:
-            outcome = "timeout"  # reached the goal in the last cycle, after the limit
+        if self._clock_distance > 0.0 and outcome == "success" and run_time > spec.episode.timeout:
+            # The limit falls inside the last cycle when the clock started mid-cycle: a
+            # goal reached after it is a timeout, as in BARN. (Without the rule the last
+            # cycle ends at the limit and outcomes stay as they always were.)
+            outcome = "timeout"
         spl = 0.0
         if outcome == "success" and math.isfinite(l_min) and l_min > 0:
             spl = l_min / max(length, l_min)
