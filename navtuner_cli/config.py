@@ -478,6 +478,10 @@ def _world_rules() -> dict[str, Rule]:
         "world.max_obstacles": Int(0).about("the world's 100 % obstacle quantity"),
         "world.data": TEXT.about("data file of a fixed world (conf/world/data); empty: the maze"),
         "world.resolution": Real(gt=0.0, hi=1.0).about("occupancy grid and costmap cell", "m"),
+        # its upper end is the data's: worlds.barn.load_world
+        "world.index": Int(0).about("which world of a multi-world data file (BARN: 0-299)"),
+        "world.start_jitter": NONNEG.about("start position jitter drawn from the seed (BARN runs)", "m"),
+        "world.yaw_jitter": Real(0.0, 180.0).about("start heading jitter drawn from the seed", "deg"),
         "obstacles.count": Int(0, null=True).about(
             "exact number of obstacles; null: obstacles.fraction"
         ),
@@ -679,6 +683,9 @@ def _orchestration_rules() -> dict[str, Rule]:
             "this long without progress ends as stuck; 0: never", "s"
         ),
         "episode.record_trace": FLAG.about("keep the driven path and the parameter trace"),
+        "episode.clock_start_distance": NONNEG.about(
+            "BARN's clock: the run's time starts once the robot is this far from its start", "m"
+        ),
         "executor.kind": OneOf("local", "dask").about(
             "local: processes on this machine; dask: a dask.distributed cluster"
         ),

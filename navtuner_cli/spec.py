@@ -17,7 +17,7 @@ from typing import Any
 
 @dataclass
 class WorldSpec:
-    name: str = "maze"  # maze | campus | sector | office
+    name: str = "maze"  # maze | campus | sector | office | barn
     layout: int = 0  # maze wall configuration; 0 is the training maze
     size: float = 20.0  # maze side [m]
     block: float = 0.5  # wall block side [m]
@@ -26,6 +26,12 @@ class WorldSpec:
     max_obstacles: int = 200  # the world's 100 % obstacle quantity
     data: str = ""  # data file of a fixed world (under conf/world/data), empty for maze
     resolution: float = 0.05  # occupancy grid / costmap resolution [m]
+    # BARN only (world=barn): which of its worlds, and the start pose's jitter drawn from
+    # the seed, uniform in +-start_jitter [m] per axis and +-yaw_jitter [deg]. Added
+    # later: see ADDED_FIELDS.
+    index: int = 0
+    start_jitter: float = 0.0
+    yaw_jitter: float = 0.0
 
 
 @dataclass
@@ -196,6 +202,10 @@ class EpisodeSettings:
     tuner_period: float = 2.0  # tuner call period [s]; first call at one period
     no_progress_timeout: float = 0.0  # [s] end as `stuck` without progress; 0 disables
     record_trace: bool = True  # keep the driven path and the parameter trace
+    # > 0: the run's clock starts once the robot is this far from its start (BARN's
+    # rule, 0.1 m), and `timeout` counts from then; 0: from the episode's start. Added
+    # later: see ADDED_FIELDS.
+    clock_start_distance: float = 0.0
 
 
 @dataclass
@@ -249,6 +259,10 @@ ADDED_FIELDS: tuple[tuple[tuple[str, ...], str, Any], ...] = (
     (("tuner", "supervised"), "patience", None),
     (("tuner", "supervised"), "min_delta", 0.0),
     (("tuner", "dqn"), "train_seed", None),
+    (("world",), "index", 0),
+    (("world",), "start_jitter", 0.0),
+    (("world",), "yaw_jitter", 0.0),
+    (("episode",), "clock_start_distance", 0.0),
 )
 
 
