@@ -44,7 +44,10 @@ def test_groups_lists_every_group_with_its_presets_and_their_first_comment_line(
     code, out, err = _run(["config", "groups"], capsys)
     assert code == 0, err
     heads = [line.split()[0] for line in out.splitlines() if not line.startswith(" ")]
-    assert heads[:3] == ["world", "obstacles", "robot"]
+    # In the order of conf/config.yaml's defaults list.
+    listed = [next(iter(d)) for d in yaml.safe_load((conf_dir() / "config.yaml").read_text())["defaults"]
+              if isinstance(d, dict) and not next(iter(d)).startswith("optional")]  # fmt: skip
+    assert heads[: len(listed)] == listed and listed[:3] == ["obstacles", "sensor", "planner"]
     assert {"tuner", "planner", "executor", "experiment", "collect", "static", "sweep"} <= set(heads)
     for group in ("world", "tuner", "experiment"):
         for preset in config_group(group).presets:
@@ -105,4 +108,4 @@ def test_describe_a_section_lists_its_keys(capsys):
     assert [ln.split()[0] for ln in lines[1:]] == names
     assert re.search(r"^  rollouts +int +1000 episodes +training episodes in total$", out, re.M)
     code, out, _ = _run(["config", "describe", "world"], capsys)
-    assert code == 0 and "  presets: campus, maze, office, sector (navtuner config groups world)" in out
+    assert code == 0 and "  presets: barn, campus, maze, office, sector (navtuner config groups world)" in out
