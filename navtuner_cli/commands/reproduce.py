@@ -88,11 +88,13 @@ def reproduce(
         bool, typer.Option("--quiet", "-q", help="No progress bars; one line per unit.")
     ] = False,
 ) -> None:
-    """Reproduce the study: collect, train the six supervised and four DQN tuners,
-    evaluate every tuner on the same held-out seeds in every world and level, report.
+    """Reproduce the study: collect, train the supervised and DQN tuners, find the
+    fixed baselines, evaluate every tuner on the same held-out seeds in every world
+    and level, report.
 
     Each finished unit is recorded in <out>/reproduce.json and skipped on rerun; an
-    interrupted one resumes from its own checkpoints.
+    interrupted one resumes from its own checkpoints. With --archive, each unit's
+    small outputs are kept where a fresh checkout goes on from them.
     """
     from navtuner_cli.commands import recorded_command, resumable
     from navtuner_cli.pipelines import study as R
