@@ -480,7 +480,9 @@ def _world_rules() -> dict[str, Rule]:
         "world.resolution": Real(gt=0.0, hi=1.0).about("occupancy grid and costmap cell", "m"),
         # its upper end is the data's: worlds.barn.load_world
         "world.index": Int(0).about("which world of a multi-world data file (BARN: 0-299)"),
-        "world.start_jitter": NONNEG.about("start position jitter drawn from the seed (BARN runs)", "m"),
+        "world.start_jitter": NONNEG.about(
+            "start position jitter drawn from the seed (BARN's runs; elsewhere a perturbation)", "m"
+        ),
         "world.yaw_jitter": Real(0.0, 180.0).about("start heading jitter drawn from the seed", "deg"),
         "obstacles.count": Int(0, null=True).about(
             "exact number of obstacles; null: obstacles.fraction"

@@ -26,9 +26,10 @@ class WorldSpec:
     max_obstacles: int = 200  # the world's 100 % obstacle quantity
     data: str = ""  # data file of a fixed world (under conf/world/data), empty for maze
     resolution: float = 0.05  # occupancy grid / costmap resolution [m]
-    # BARN only (world=barn): which of its worlds, and the start pose's jitter drawn from
-    # the seed, uniform in +-start_jitter [m] per axis and +-yaw_jitter [deg]. Added
-    # later: see ADDED_FIELDS.
+    # Which world of a multi-world data file (world=barn: BARN's 0-299); and, in every
+    # world, the start pose's jitter drawn from the seed, uniform in +-start_jitter [m]
+    # per axis and +-yaw_jitter [deg] (BARN's runs of one world; elsewhere the same
+    # problem under a tiny perturbation). Added later: see ADDED_FIELDS.
     index: int = 0
     start_jitter: float = 0.0
     yaw_jitter: float = 0.0

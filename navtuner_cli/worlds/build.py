@@ -45,6 +45,7 @@ from navtuner_cli.worlds.obstacles import (
 from navtuner_cli.worlds.scene_data import FixedWorldData, goal_choices, load_world_data
 
 _EPISODE_TAG = 0x776F726C  # "worl": keeps world draws apart from other users of the seed
+_JITTER_TAG = 0x4A177E  # the start-pose jitter's own random stream
 _BARN_TAG = 0x6261726E  # "barn": the start jitter's stream
 
 # Maze start/goal rules (REFERENCE section 3, and the authors' generator, which
@@ -302,6 +303,31 @@ def _barn_world(world: WorldSpec, obstacles: ObstacleSpec, seed: int, robot_radi
     return w
 
 
+def _jittered(start, goal, world: WorldSpec, seed: int, labels, grid):
+    """`start` moved by up to world.start_jitter [m] per axis and world.yaw_jitter [deg],
+    drawn from the seed in a stream of its own (so nothing else of the world moves):
+    the same problem, perturbed. Without jitter, `start` as it is."""
+    j, jy = float(world.start_jitter), math.radians(float(world.yaw_jitter))
+    if j == 0.0 and jy == 0.0:
+        return start
+    if not 0.0 <= float(world.yaw_jitter) <= 180.0 or j < 0.0:
+        raise NavTunerError(
+            f"world.start_jitter must be >= 0 and world.yaw_jitter in [0, 180], got "
+            f"{world.start_jitter} and {world.yaw_jitter}"
+        )
+    rng = np.random.default_rng(
+        np.random.SeedSequence([int(seed), int(world.layout), _EPISODE_TAG, _JITTER_TAG])
+    )
+    dx, dy = rng.uniform(-j, j, size=2)
+    moved = (float(start[0] + dx), float(start[1] + dy), float(start[2] + rng.uniform(-jy, jy)))
+    if not raster.connected(labels, grid, moved[:2], goal):
+        raise NavTunerError(
+            f"the jittered start ({moved[0]:.3f}, {moved[1]:.3f}) of seed {seed} leaves the free "
+            f"space around the start: lower world.start_jitter ({world.start_jitter})"
+        )
+    return moved
+
+
 def build_world(
     world: WorldSpec, obstacles: ObstacleSpec, seed: int, robot_radius: float = 0.177
 ) -> World:
@@ -368,6 +394,7 @@ def build_world(
             f"rho={obstacles.rho} after {OBSTACLE_ROUNDS} placements; use fewer obstacles"
         )
 
+    start = _jittered(start, goal, world, seed, labels, grid)
     w = World(
         name=world.name,
         bounds=tuple(float(v) for v in scene.bounds),
