@@ -22,6 +22,7 @@ import sys
 import time
 import traceback
 import uuid
+import warnings
 from collections.abc import Callable, Iterable, Iterator
 
 from navtuner_cli.errors import NavTunerError
@@ -126,6 +127,14 @@ def worker_lost(key: str, reason: str) -> dict:
         "error": f"WorkerLost: the worker process running this episode died ({reason})\n",
         "wall_time": 0.0,
     }
+
+
+# On Ctrl-C joblib warns that the tasks in flight were cancelled; the interrupt already
+# says, in one line, that finished episodes are kept and how to go on.
+warnings.filterwarnings(
+    "ignore", message=r".*tasks which were still being processed by the workers have been cancelled",
+    category=UserWarning,
+)
 
 
 class LocalExecutor:
