@@ -6,7 +6,6 @@ or the reference rate of conf/reproduce/rates.yaml, spread over the local worker
 
 from __future__ import annotations
 
-import os
 from collections import Counter
 from collections.abc import Iterable
 from dataclasses import dataclass, field
@@ -41,17 +40,11 @@ def _hms(s: float) -> str:
     return f"{s // 60} min {s % 60:02d} s" if s >= 60 else f"{s} s"
 
 
-def local_workers(cfg) -> int | None:
-    if cfg.executor.kind != "local":
-        return None
-    return int(cfg.executor.n_jobs) or (os.cpu_count() or 1)
-
-
 def project(cfg, episodes: Iterable[tuple[str, float]], stage: str = "evaluate") -> Projection:
     """`episodes`: (world name, time limit) per episode to run. `stage` names the rate
     family: evaluate:<world>@<limit> (sweeps), collect@<limit>, static@<limit>."""
     from navtuner_cli.config import runs_dir
-    from navtuner_cli.pipelines.study.rates import rate_of, rates
+    from navtuner_cli.pipelines.study.rates import local_workers, rate_of, rates
 
     counts = Counter(
         (f"{stage}:{w}@{t:g}" if stage == "evaluate" else f"{stage}@{t:g}") for w, t in episodes

@@ -114,7 +114,11 @@ def local_jobs(study: Study) -> int | None:
     whose size this process does not know."""
     from navtuner_cli.config import compose
 
-    cfg = compose(study.overrides)
+    return local_workers(compose(study.overrides))
+
+
+def local_workers(cfg) -> int | None:
+    """`local_jobs` of a composed config."""
     if cfg.executor.kind != "local":
         return None
     return int(cfg.executor.n_jobs) or (os.cpu_count() or 1)
