@@ -79,7 +79,7 @@ def plan_text(overrides: list[str], *, force: bool = False) -> str:
     """What `navtuner tune-static` would run: its studies, and at most how long (a
     setting drawn twice, or already in a study's ledger, costs nothing)."""
     from navtuner_cli.pipelines.planning import project
-    from navtuner_cli.pipelines.static_search import plan_static
+    from navtuner_cli.pipelines.static_search import most_episodes, plan_static
 
     p = plan_static(overrides, force=force, connect=False)
     s = p.settings
@@ -88,7 +88,7 @@ def plan_text(overrides: list[str], *, force: bool = False) -> str:
              f"{s['trials']} trials x {n_seeds} seeds (from {s['seeds'][0]}) -> {p.root}"]  # fmt: skip
     episodes = []
     for st in p.studies:
-        n = int(s["trials"]) * n_seeds * len(st.fractions)
+        n = most_episodes(s, st.fractions)
         timeout = s["timeout"] if s["timeout"] is not None else float(st.plan.cfg.episode.timeout)
         episodes += [(st.world, timeout)] * n
         lines.append(f"  {st.name}: {st.world} at {st.fractions}: at most {n} episodes")

@@ -104,6 +104,12 @@ _OWNED_MESSAGE = (
 )
 
 
+def most_episodes(s: dict, fractions) -> int:
+    """The most episodes one study of settings `s` runs over `fractions`: every trial on
+    every seed at every level (a setting drawn twice, or already recorded, costs nothing)."""
+    return int(s["trials"]) * len(s["seeds"]) * len(fractions)
+
+
 def study_name(world: str, fractions: list[float], per: str) -> str:
     return world if per == "world" else f"{world}_f{fractions[0]:g}"
 

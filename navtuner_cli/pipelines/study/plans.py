@@ -220,7 +220,7 @@ def _static_units(ctx: _Planning, spec, out: Path) -> list[Unit]:
     its trials x seeds x levels episodes (an upper bound: a setting drawn twice costs
     nothing the second time)."""
     from navtuner_cli.config import compose
-    from navtuner_cli.pipelines.static_search import plan_static, static_settings
+    from navtuner_cli.pipelines.static_search import most_episodes, plan_static, static_settings
 
     where = f"{ctx.where} baselines.static"
     if spec is None:
@@ -236,7 +236,7 @@ def _static_units(ctx: _Planning, spec, out: Path) -> list[Unit]:
         s = static_settings(cfg)
         if unit_name not in ctx.done:  # checked as it will run (into the study), writing nothing
             plan_static([*ctx.overrides, f"paths.runs_dir={out}", *ovs], connect=False)
-        n_ep = int(s["trials"]) * len(s["seeds"]) * sum(len(f) for _, f in s["cells"])
+        n_ep = sum(most_episodes(s, f) for _, f in s["cells"])
         timeout = s["timeout"] if s["timeout"] is not None else float(cfg.episode.timeout)
         units.append(Unit("baselines", unit_name, ovs, episodes=n_ep,
                           costs=[Cost(f"static@{timeout:g}", n_ep, True)],
