@@ -17,7 +17,7 @@ from pathlib import Path
 import pandas as pd
 
 from navtuner_cli import params as P
-from navtuner_cli.errors import NavTunerError
+from navtuner_cli.errors import NavTunerError, first_line
 from navtuner_cli.experiment.ledger import LEDGER_NAME, Ledger, decode_record
 from navtuner_cli.runfolder import EPISODES_TABLE
 from navtuner_cli.worlds.difficulty import METRICS as DIFFICULTY_METRICS
@@ -122,16 +122,12 @@ def _read_table(path: Path, run: str) -> list[dict]:
     try:
         df = pd.read_csv(path, compression="gzip", low_memory=False)
     except Exception as exc:  # a damaged or truncated table
-        raise NavTunerError(f"unreadable episodes table {path}: {_first(exc)}") from None
+        raise NavTunerError(f"unreadable episodes table {path}: {first_line(exc)}") from None
     if "key" not in df or "status" not in df:
         raise NavTunerError(f"{path} is not an episodes table (no key or status column)")
     df = df.astype(object).where(df.notna(), None)
     return [{**r, "run": run} for r in df.to_dict("records")]
 
-
-def _first(exc: BaseException) -> str:
-    text = str(exc).strip()
-    return text.splitlines()[0] if text else type(exc).__name__
 
 
 def _run_name(ledger: Path, root: Path) -> str:

@@ -31,3 +31,10 @@ class Interrupted(NavTunerError):
 
     exit_code = EXIT_INTERRUPTED
     label = "interrupted"
+
+
+def first_line(exc: BaseException) -> str:
+    """The first line of an exception's message (its type's name when it has none), for
+    one-line errors that wrap another library's."""
+    text = str(exc).strip()
+    return text.splitlines()[0] if text else type(exc).__name__

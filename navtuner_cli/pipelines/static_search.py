@@ -40,7 +40,7 @@ from pathlib import Path
 
 from navtuner_cli import atomic
 from navtuner_cli import params as P
-from navtuner_cli.errors import NavTunerError
+from navtuner_cli.errors import NavTunerError, first_line
 from navtuner_cli.policy import static_best
 from navtuner_cli.runfolder import STATIC_SEARCH_STEM as FIGURE_STEM
 from navtuner_cli.runfolder import STORAGE_NAME, TRIALS_FILE  # noqa: F401 - re-exported
@@ -191,7 +191,7 @@ def _stored_identity(study: Study) -> dict | None:
             return None
         st = optuna.load_study(study_name=study.name, storage=study.storage)
     except Exception as exc:  # a damaged storage file
-        raise NavTunerError(f"unreadable optuna storage {path}: {_first_line(exc)}") from None
+        raise NavTunerError(f"unreadable optuna storage {path}: {first_line(exc)}") from None
     return {k: st.user_attrs.get(k) for k in _IDENTITY}
 
 
@@ -262,11 +262,6 @@ def _quiet_optuna() -> None:
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     warnings.filterwarnings("ignore", category=optuna.exceptions.ExperimentalWarning)
-
-
-def _first_line(exc: BaseException) -> str:
-    text = str(exc).strip()
-    return text.splitlines()[0] if text else type(exc).__name__
 
 
 def trial_params(trial_params_idx: dict, names: Sequence[str]) -> dict:
