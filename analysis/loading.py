@@ -47,6 +47,10 @@ STANDARD_COLUMNS = (
     "world",
     "layout",
     "world_index",  # world.index: a BARN world's index (0 elsewhere; NaN before it existed)
+    # world.start_jitter [m] / yaw_jitter [deg]: the start pose's seeded perturbation
+    # (BARN's runs of one world; a noise floor elsewhere); NaN before they existed.
+    "start_jitter",
+    "yaw_jitter",
     "tuner",
     "tuner_kind",
     "tuner_model",
@@ -66,6 +70,8 @@ STANDARD_COLUMNS = (
 _NUMERIC = (
     "layout",
     "world_index",
+    "start_jitter",
+    "yaw_jitter",
     "seed",
     "rho",
     "fraction",
@@ -168,6 +174,8 @@ def episode_row(record: dict, run: str) -> dict:
         world=world.get("name"),
         layout=world.get("layout"),
         world_index=world.get("index"),
+        start_jitter=world.get("start_jitter"),
+        yaw_jitter=world.get("yaw_jitter"),
         tuner=tuner.get("name"),
         tuner_kind=tuner.get("kind"),
         tuner_model=tuner.get("model") or None,

@@ -20,7 +20,10 @@ on the problems both finished, pair by pair:
 configurations run on the same problems, the hindsight best-of-K success rate
 (a problem counts if any configuration solved it) beside DV and the best single
 configuration. It is an upper bound for a chooser among those K, not a
-prediction of what a learned tuner reaches.
+prediction of what a learned tuner reaches; beside it stands its noise floor,
+the share of outcomes that flip when one configuration runs the same problems
+with its start moved by a tiny amount (`world.start_jitter=0.0001`): best-of-K
+gains at that level are what chance alone gives.
 """
 
 from __future__ import annotations
@@ -322,27 +325,90 @@ def _config_label(row) -> str:
     return ", ".join(parts) if parts else "DV"
 
 
+def _config_names(d: pd.DataFrame, pcols: list[str]) -> pd.Series:
+    """A name per fixed configuration: a named preset's name (`family_mode_b`), the
+    package's `fixed` preset as its parameters off their defaults ("DV" at none);
+    a name that held several settings gets its parameters appended."""
+    by_params = pd.Series([_config_label(r) for _, r in d[pcols].iterrows()], index=d.index)
+    named = d["tuner"].fillna(metrics.FIXED_PRESET).astype(str)
+    out = by_params.where(named == metrics.FIXED_PRESET, named)
+    several = by_params.groupby(named).transform("nunique") > 1
+    clash = several & (named != metrics.FIXED_PRESET)
+    out[clash] = named[clash] + " (" + by_params[clash] + ")"
+    return out
+
+
+def _jitter(d: pd.DataFrame) -> pd.Series:
+    """Each row's start perturbation (start_jitter m, yaw_jitter deg) as one label;
+    results recorded before the perturbation existed ran without one."""
+    cols = [pd.to_numeric(d.get(c, pd.Series(np.nan, index=d.index)), errors="coerce").fillna(0.0)
+            for c in ("start_jitter", "yaw_jitter")]  # fmt: skip
+    return pd.Series([f"{a:g} m, {b:g} deg" for a, b in zip(*cols, strict=True)], index=d.index)
+
+
+def _wide(g: pd.DataFrame) -> pd.DataFrame:
+    """Success per problem (rows: seed) and configuration (columns), on the problems
+    every configuration finished."""
+    return g.drop_duplicates([*CELL, "seed", "config"]).pivot_table(
+        index="seed", columns="config", values="success", aggfunc="first"
+    ).dropna()
+
+
+def _noise_floor(ref: pd.DataFrame, perturbed: pd.DataFrame, prefer: str) -> dict:
+    """The share of problems whose outcome flips when a configuration runs again with
+    its start perturbed: of `prefer` if it ran perturbed, else of the configuration
+    with the most shared problems."""
+    empty = {"noise_config": "", "noise_n": 0, "noise_flip": math.nan}
+    if perturbed.empty:
+        return empty
+    base, moved = _wide(ref), _wide(perturbed)
+    best = None
+    for config in moved.columns:
+        if config not in base.columns:
+            continue
+        shared = base.index.intersection(moved.index)
+        if shared.empty:
+            continue
+        flip = float((base.loc[shared, config] != moved.loc[shared, config]).mean())
+        cand = {"noise_config": config, "noise_n": int(len(shared)), "noise_flip": flip}
+        if config == prefer:
+            return cand
+        if best is None or cand["noise_n"] > best["noise_n"]:
+            best = cand
+    return best or empty
+
+
 def headroom(df: pd.DataFrame, min_configs: int = 2) -> pd.DataFrame:
     """Per cell with >= `min_configs` fixed configurations on common problems:
     K, n, DV's SR, the best single configuration and its SR, the hindsight
-    best-of-K SR, and the share of problems on which all K agree."""
+    best-of-K SR and its gain over the best single, the share of problems on which
+    all K agree, and the noise floor.
+
+    The noise floor is the share of outcomes that flip when one configuration runs
+    the same problems again with its start perturbed (a run at another
+    `world.start_jitter` / `yaw_jitter`, e.g. 0.1 mm): a best-of-K gain no larger
+    than it could come from chance alone. Each cell's most common perturbation is
+    the reference that K, best-of-K and the rates are measured at; runs at another
+    one enter only the noise floor (of the best single configuration when it ran
+    perturbed, else of the one with most shared problems)."""
     d = metrics.finished(df)
     d = d[d["tuner_kind"] == "fixed"]
     if d.empty:
         raise ValueError("no fixed-tuner episodes")
     d = problem_rows(metrics.add_scene(d))
     pcols = [f"param.{n}" for n in P.NAMES]
-    d["config"] = [_config_label(r) for _, r in d[pcols].iterrows()]
+    d["config"] = _config_names(d, pcols)
+    d["jitter"] = _jitter(d)
     rows = []
     for (scene, level), g in d.groupby(["scene", "level"], sort=False):
-        wide = g.drop_duplicates([*CELL, "seed", "config"]).pivot_table(
-            index="seed", columns="config", values="success", aggfunc="first"
-        )
-        wide = wide.dropna()  # problems every configuration finished
+        reference = g["jitter"].value_counts().index[0]
+        ref, perturbed = g[g["jitter"] == reference], g[g["jitter"] != reference]
+        wide = _wide(ref)
         if wide.shape[1] < min_configs or wide.empty:
             continue
         sr = wide.mean()
         best = sr.idxmax()
+        best_of_k = float(wide.to_numpy(bool).any(axis=1).mean())
         rows.append(
             {
                 "scene": scene,
@@ -352,8 +418,10 @@ def headroom(df: pd.DataFrame, min_configs: int = 2) -> pd.DataFrame:
                 "sr_dv": float(sr["DV"]) if "DV" in sr else math.nan,
                 "best_config": best,
                 "sr_best_config": float(sr[best]),
-                "sr_best_of_k": float(wide.to_numpy(bool).any(axis=1).mean()),
+                "sr_best_of_k": best_of_k,
+                "gain_best_of_k": best_of_k - float(sr[best]),
                 "all_agree": float((wide.nunique(axis=1) == 1).mean()),
+                **_noise_floor(ref, perturbed, best),
             }
         )
     if not rows:

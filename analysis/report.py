@@ -439,12 +439,26 @@ def _training_seeds(ev):
 def _headroom(df):
     h = paired.headroom(df)
     shown = h.copy()
-    for col in ("sr_dv", "sr_best_config", "sr_best_of_k", "all_agree"):
+    for col in ("sr_dv", "sr_best_config", "sr_best_of_k", "gain_best_of_k", "all_agree", "noise_flip"):
         shown[col] = 100 * shown[col]
+    noise = bool((h["noise_n"] > 0).any())
+    if not noise:
+        shown = shown.drop(columns=["noise_config", "noise_n", "noise_flip"])
     shown = shown.rename(columns={
         "sr_dv": "SR DV (%)", "best_config": "best single", "sr_best_config": "SR best single (%)",
-        "sr_best_of_k": "best-of-K (%)", "all_agree": "all agree (%)",
+        "sr_best_of_k": "best-of-K (%)", "gain_best_of_k": "best-of-K - best single (points)",
+        "all_agree": "all agree (%)", "noise_config": "noise floor of", "noise_n": "noise n",
+        "noise_flip": "noise floor: flips (%)",
     })  # fmt: skip
+    floor = (
+        "The noise floor is the share of problems whose outcome flipped when the named "
+        "setting ran them again with its start moved by a tiny amount (a run at another "
+        "world.start_jitter): a best-of-K gain no larger than it is what chance alone gives."
+        if noise
+        else "No setting ran its problems twice with a perturbed start, so no noise floor is "
+        "shown: run the best single one again with world.start_jitter=0.0001 (0.1 mm) on the "
+        "same seeds to measure it."
+    )
     item = Item(
         "headroom",
         "Headroom: the best fixed configuration per episode, in hindsight",
@@ -452,7 +466,7 @@ def _headroom(df):
         "the best single configuration's, and best-of-K, the share of problems that at least "
         "one configuration solved. Best-of-K is what a per-episode chooser among those K could "
         "reach at most; 'all agree' is the share of problems where every configuration had the "
-        "same outcome (where choosing cannot matter).",
+        "same outcome (where choosing cannot matter). " + floor,
         tables=[Table("headroom", "Headroom", shown, 1)],
     )
     return item, None

@@ -115,6 +115,42 @@ def test_headroom_by_hand(tmp_path):
     assert r["all_agree"] == pytest.approx(0.2)  # only seed 4
 
 
+def test_headroom_noise_floor_and_named_presets(tmp_path):
+    import dataclasses
+
+    # Seeds 0-9. "family_b" (a named preset) and DV at the reference start; family_b
+    # again with its start moved 0.1 mm, flipping seeds 3 and 7: 2 of 10.
+    table = {
+        ("fixed", (), 0.0): "SSSCCCCCCC",  # DV 3 / 10
+        ("family_b", (("max_depth", 1.5),), 0.0): "SSSSSSCCCC",  # 6 / 10
+        ("family_b", (("max_depth", 1.5),), 1e-4): "SSSCSSCSCC",  # seeds 3, 7 flip
+    }
+    eps = []
+    for (name, params, jitter), outcomes in table.items():
+        for seed, o in enumerate(outcomes):
+            spec, result = make_episode(
+                fraction=1.0, rho=0.75, seed=seed, outcome="success" if o == "S" else "collision",
+                params=dict(params), tuner=name, kind="fixed",
+            )  # fmt: skip
+            spec = dataclasses.replace(spec, world=dataclasses.replace(spec.world, start_jitter=jitter))
+            eps.append(({}, spec, result))
+    r = paired.headroom(analysis.load([write_run(tmp_path / "n", eps)])).iloc[0]
+    # the perturbed run is not a third configuration: K and best-of-K come from the other two
+    assert (r["configs"], r["n"]) == (2, 10)
+    assert r["best_config"] == "family_b" and r["sr_best_config"] == pytest.approx(0.6)
+    assert r["sr_best_of_k"] == pytest.approx(0.6) and r["gain_best_of_k"] == pytest.approx(0.0)
+    assert (r["noise_config"], r["noise_n"]) == ("family_b", 10)
+    assert r["noise_flip"] == pytest.approx(0.2)
+
+
+def test_headroom_without_a_perturbed_run_has_no_noise_floor(tmp_path):
+    eps = [({}, *_fixed(s, "success" if s % 2 else "collision")) for s in range(4)]
+    eps += [({}, *_fixed(s, "success", max_depth=1.5)) for s in range(4)]
+    r = paired.headroom(analysis.load([write_run(tmp_path / "q", eps)])).iloc[0]
+    assert r["noise_n"] == 0 and math.isnan(r["noise_flip"])
+    assert r["gain_best_of_k"] == pytest.approx(0.0)
+
+
 def test_greedy_snapshot_episodes_are_not_the_trained_tuner(tmp_path):
     import dataclasses
 
