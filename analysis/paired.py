@@ -346,7 +346,7 @@ def _jitter(d: pd.DataFrame) -> pd.Series:
     return pd.Series([f"{a:g} m, {b:g} deg" for a, b in zip(*cols, strict=True)], index=d.index)
 
 
-def _wide(g: pd.DataFrame) -> pd.DataFrame:
+def wide(g: pd.DataFrame) -> pd.DataFrame:
     """Success per problem (rows: seed) and configuration (columns), on the problems
     every configuration finished."""
     return g.drop_duplicates([*CELL, "seed", "config"]).pivot_table(
@@ -361,7 +361,7 @@ def _noise_floor(ref: pd.DataFrame, perturbed: pd.DataFrame, prefer: str) -> dic
     empty = {"noise_config": "", "noise_n": 0, "noise_flip": math.nan}
     if perturbed.empty:
         return empty
-    base, moved = _wide(ref), _wide(perturbed)
+    base, moved = wide(ref), wide(perturbed)
     best = None
     for config in moved.columns:
         if config not in base.columns:
@@ -378,6 +378,20 @@ def _noise_floor(ref: pd.DataFrame, perturbed: pd.DataFrame, prefer: str) -> dic
     return best or empty
 
 
+def fixed_rows(df: pd.DataFrame) -> pd.DataFrame:
+    """The finished fixed-tuner episodes of `df` as `problem_rows`, with their scene,
+    each one's configuration name (`config`) and start perturbation (`jitter`);
+    ValueError when there are none."""
+    d = metrics.finished(df)
+    d = d[d["tuner_kind"] == "fixed"]
+    if d.empty:
+        raise ValueError("no fixed-tuner episodes")
+    d = problem_rows(metrics.add_scene(d))
+    d["config"] = _config_names(d, [f"param.{n}" for n in P.NAMES])
+    d["jitter"] = _jitter(d)
+    return d
+
+
 def headroom(df: pd.DataFrame, min_configs: int = 2) -> pd.DataFrame:
     """Per cell with >= `min_configs` fixed configurations on common problems:
     K, n, DV's SR, the best single configuration and its SR, the hindsight
@@ -391,36 +405,29 @@ def headroom(df: pd.DataFrame, min_configs: int = 2) -> pd.DataFrame:
     the reference that K, best-of-K and the rates are measured at; runs at another
     one enter only the noise floor (of the best single configuration when it ran
     perturbed, else of the one with most shared problems)."""
-    d = metrics.finished(df)
-    d = d[d["tuner_kind"] == "fixed"]
-    if d.empty:
-        raise ValueError("no fixed-tuner episodes")
-    d = problem_rows(metrics.add_scene(d))
-    pcols = [f"param.{n}" for n in P.NAMES]
-    d["config"] = _config_names(d, pcols)
-    d["jitter"] = _jitter(d)
+    d = fixed_rows(df)
     rows = []
     for (scene, level), g in d.groupby(["scene", "level"], sort=False):
         reference = g["jitter"].value_counts().index[0]
         ref, perturbed = g[g["jitter"] == reference], g[g["jitter"] != reference]
-        wide = _wide(ref)
-        if wide.shape[1] < min_configs or wide.empty:
+        w = wide(ref)
+        if w.shape[1] < min_configs or w.empty:
             continue
-        sr = wide.mean()
+        sr = w.mean()
         best = sr.idxmax()
-        best_of_k = float(wide.to_numpy(bool).any(axis=1).mean())
+        best_of_k = float(w.to_numpy(bool).any(axis=1).mean())
         rows.append(
             {
                 "scene": scene,
                 "level": level,
-                "configs": int(wide.shape[1]),
-                "n": int(len(wide)),
+                "configs": int(w.shape[1]),
+                "n": int(len(w)),
                 "sr_dv": float(sr["DV"]) if "DV" in sr else math.nan,
                 "best_config": best,
                 "sr_best_config": float(sr[best]),
                 "sr_best_of_k": best_of_k,
                 "gain_best_of_k": best_of_k - float(sr[best]),
-                "all_agree": float((wide.nunique(axis=1) == 1).mean()),
+                "all_agree": float((w.nunique(axis=1) == 1).mean()),
                 **_noise_floor(ref, perturbed, best),
             }
         )

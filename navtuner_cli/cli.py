@@ -78,6 +78,7 @@ COMMANDS = (
     "tune_static",
     "train",
     "mode_preset",
+    "library",
     "report",
     "reproduce",
     "ship",

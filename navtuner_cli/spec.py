@@ -177,7 +177,7 @@ class DQNSpec:
 @dataclass
 class TunerSpec:
     name: str = "fixed"  # preset name, recorded in results
-    kind: str = "fixed"  # fixed | oracle | static | classifier | regressor | dqn
+    kind: str = "fixed"  # fixed | oracle | static | classifier | regressor | dqn | chooser
     arch: str = "mlp"  # linear | mlp | cnn (supervised and dqn trunks)
     space: str = "2d"  # 2d | 7d
     init: str = "scratch"  # scratch | warm (dqn)

@@ -11,8 +11,10 @@ from itertools import product
 
 # Every tuner kind (tuner.kind); the kinds that load a trained model, and those whose inputs the study
 # makes whatever the preset (best values for the oracle; nothing for fixed).
-TUNER_KINDS = ("fixed", "oracle", "classifier", "regressor", "dqn", "static")
+TUNER_KINDS = ("fixed", "oracle", "classifier", "regressor", "dqn", "static", "chooser")
 LEARNED_KINDS = ("classifier", "regressor", "dqn")
+# The kinds that read a trained model file (a chooser's holds its library too).
+MODEL_KINDS = (*LEARNED_KINDS, "chooser")
 SUPERVISED_KINDS = ("classifier", "regressor")
 MADE_BY_STUDY_KINDS = ("fixed", "oracle")
 

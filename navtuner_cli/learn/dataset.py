@@ -364,3 +364,17 @@ def collect_episode(spec: EpisodeSpec) -> EpisodeResult:
         run.samples, int(spec.planner.egocircle_bins), int(spec.sensor.rays)
     )
     return result
+
+
+def first_samples(ledgers, keys) -> dict[str, np.ndarray]:
+    """The egocircle (float32, in [0, 1]) of the first recorded sample of each done
+    episode in `keys`, read from the ledgers `ledgers`; episodes without samples
+    are left out."""
+    want, out = set(keys), {}
+    for ledger in ledgers:
+        for key, _axes, _spec, _outcome, samples in _records(Path(ledger)):
+            if key in want and samples is not None and key not in out:
+                arr = decode_samples(samples)
+                if len(arr["t"]):
+                    out[key] = arr["ego"][int(np.argmin(arr["t"]))]
+    return out

@@ -172,3 +172,33 @@ def run(problem: _Problem, agent, decisions: int, eval_every: int = 1000, seed: 
                 break
     curve.wall_s = time.perf_counter() - t0
     return curve
+
+
+# ------------------------------------------------------------------ choosing a member
+
+
+def member_choice(
+    n: int, k: int = 4, seed: int = 0, noise: float = 0.15, p_right: float = 0.95,
+    p_other: float = 0.3, p_member0: float = 0.6, n_obs: int = N_OBS,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
+    """The chooser's known-answer problem, with the real input shape (a 512-bin
+    egocircle) and outcomes of K library members: (x (n, n_obs), y (n, K) bool,
+    right (n,) the member made for each problem).
+
+    Each problem draws a context j in 0..K-1, visible in the egocircle: the j-th of K
+    equal sectors is open (range 1) and the rest read about 0.3 (+- `noise`). The
+    member made for it succeeds with probability `p_right`, member 0 elsewhere with
+    `p_member0` (so it is the best single member, as in a library) and the others
+    with `p_other`: noisy labels, as navigation outcomes are. A chooser that reads
+    the sector reaches about `p_right`; member 0 alone about
+    (p_right + (K - 1) p_member0) / K."""
+    rng = np.random.default_rng([int(seed), 13])
+    right = rng.integers(0, k, size=n)
+    x = np.clip(0.3 + noise * rng.standard_normal((n, n_obs)), 0.0, 1.0)
+    sector = np.arange(n_obs) * k // n_obs
+    x[sector[None, :] == right[:, None]] = 1.0
+    p = np.full((n, k), p_other)
+    p[:, 0] = p_member0
+    p[np.arange(n), right] = p_right
+    y = rng.random((n, k)) < p
+    return x.astype(np.float32), y, right

@@ -10,13 +10,12 @@ values from sweep episodes and writes it.
 
 from __future__ import annotations
 
-import json
 import math
 from pathlib import Path
 
-from navtuner_cli import atomic
 from navtuner_cli import params as P
 from navtuner_cli.errors import NavTunerError
+from navtuner_cli.policy import jsonfile
 from navtuner_cli.runfolder import BEST_VALUES_FILE as FILENAME  # noqa: F401 - re-exported
 
 VERSION = 1
@@ -70,18 +69,8 @@ def validate(table, source: str = "best values") -> dict:
 
 def write(path: Path | str, table: dict) -> Path:
     """Validate and write `table` (from `build`) as JSON; returns the path written."""
-    validate(table)
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    return atomic.write_json(path, table, indent=2)  # readers never see a half-written file
+    return jsonfile.write(path, table, validate)
 
 
 def read(path: Path | str) -> dict:
-    path = Path(path)
-    if not path.is_file():
-        raise NavTunerError(f"no best-values file at {path}")
-    try:
-        table = json.loads(path.read_text())
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise NavTunerError(f"unreadable best-values file {path}: {exc}") from None
-    return validate(table, source=str(path))
+    return jsonfile.read(path, "best-values file", validate)

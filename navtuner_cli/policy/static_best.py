@@ -15,13 +15,12 @@ silent fall-back to the defaults.
 
 from __future__ import annotations
 
-import json
 import math
 from pathlib import Path
 
-from navtuner_cli import atomic
 from navtuner_cli import params as P
 from navtuner_cli.errors import NavTunerError
+from navtuner_cli.policy import jsonfile
 from navtuner_cli.runfolder import STATIC_BEST_FILE as FILENAME  # noqa: F401 - re-exported
 
 FORMAT = "navtuner-static-best/1"
@@ -116,18 +115,9 @@ def validate(table, source: str = FILENAME) -> dict:
 
 
 def read(path: Path | str) -> dict:
-    path = Path(path)
-    try:
-        table = json.loads(path.read_text())
-    except FileNotFoundError:
-        raise NavTunerError(f"no static_best.json at {path}") from None
-    except (OSError, ValueError) as exc:
-        raise NavTunerError(f"cannot read {path}: {exc}") from None
-    return validate(table, str(path))
+    return jsonfile.read(path, "static_best.json", validate)
 
 
 def write(path: Path | str, table: dict) -> Path:
     """Write atomically: a reader never sees half a file."""
-    path = Path(path)
-    validate(table, str(path))
-    return atomic.write_json(path, table, indent=2)
+    return jsonfile.write(path, table, validate)

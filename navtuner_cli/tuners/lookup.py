@@ -22,7 +22,7 @@ from navtuner_cli.errors import NavTunerError
 from navtuner_cli.policy import shipped as shipped_files
 from navtuner_cli.runfolder import BEST_VALUES_FILE, MODEL_FILE, STATIC_BEST_FILE  # noqa: F401 - re-exported
 from navtuner_cli.spec import TunerSpec
-from navtuner_cli.vocab import LEARNED_KINDS as MODEL_KINDS
+from navtuner_cli.vocab import MODEL_KINDS
 
 # Where a file came from, as the provenance line says it.
 FROM_CONFIG = {"model": "tuner.model", "best values": "tuner.best_values"}

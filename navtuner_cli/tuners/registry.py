@@ -64,12 +64,19 @@ def _dqn(spec: TunerSpec, runs_dir: Path) -> Tuner:
     return DQNTuner(spec, runs_dir)
 
 
+def _chooser(spec: TunerSpec, runs_dir: Path) -> Tuner:
+    from navtuner_cli.tuners.chooser import ChooserTuner
+
+    return ChooserTuner(spec, runs_dir)
+
+
 register("fixed", _fixed)
 register("oracle", _oracle)
 register("static", _static)
 register("classifier", _supervised)
 register("regressor", _supervised)
 register("dqn", _dqn)
+register("chooser", _chooser)
 
 
 def check_spec(spec: TunerSpec) -> TunerSpec:

@@ -3,7 +3,7 @@
 from pathlib import Path
 
 import pytest
-from tuner_helpers import context, observation, save_dqn, save_supervised, write_table
+from tuner_helpers import context, observation, save_chooser, save_dqn, save_supervised, write_table
 
 from navtuner_cli import params as P
 from navtuner_cli.config import conf_dir, load_spec
@@ -68,6 +68,8 @@ def _artefacts(spec: TunerSpec, runs: Path) -> None:
         save_supervised(target, task=spec.kind, arch=spec.arch, space=spec.space)
     elif spec.kind == "dqn":
         save_dqn(target, arch=spec.arch, space=spec.space)
+    elif spec.kind == "chooser":
+        save_chooser(target, arch=spec.arch)
     elif spec.kind == "oracle":
         write_table(runs / "collect" / "best_values.json")
     elif spec.kind == "static":
@@ -111,7 +113,9 @@ def test_unknown_choices_are_one_line_errors():
 def test_registry_refuses_duplicate_kinds():
     with pytest.raises(ValueError, match="already registered"):
         registry.register("dqn", lambda spec, runs: None)
-    assert registry.kinds() == ["classifier", "dqn", "fixed", "oracle", "regressor", "static"]
+    assert registry.kinds() == [
+        "chooser", "classifier", "dqn", "fixed", "oracle", "regressor", "static"
+    ]
 
 
 def test_model_backed_tuner_without_a_model(tmp_path):

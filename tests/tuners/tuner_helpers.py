@@ -98,6 +98,27 @@ def save_dqn(path, arch="mlp", space="2d", observation="egocircle", n_obs=512, s
     return agent
 
 
+def save_chooser(path, arch="mlp", n_obs=512):
+    """A chooser over two members (the defaults and max_depth 1.5), trained a little on
+    the chooser's known-answer problem."""
+    from navtuner_cli.learn import chooser as C
+    from navtuner_cli.learn import known_answer as K
+    from navtuner_cli.policy import checkpoint
+
+    x, y, _ = K.member_choice(40, k=2, seed=0, n_obs=n_obs)
+    model, metrics, _ = C.train(x, y, C.ChooserSettings(arch=arch, epochs=2), seed=0)
+    members = [
+        {"name": n, "params": P.DEFAULTS.replace(**over).as_dict(), "sr": 0.5, "adds": 1,
+         "coverage": 0.5}
+        for n, over in (("a", {}), ("b", {"max_depth": 1.5}))
+    ]  # fmt: skip
+    meta = checkpoint.standard_meta(
+        kind=C.KIND, arch=arch, observation="egocircle", net=model.net_cfg, margin=0.0,
+        library={"format": "navtuner-library/1", "members": members}, metrics=metrics,
+    )  # fmt: skip
+    return checkpoint.save(path, model.state(), meta)
+
+
 def empty_shipped_folder(tmp_path, monkeypatch):
     """An empty shipped folder (navtuner_cli/shipped/) in place of the package's."""
     from navtuner_cli.policy import shipped
