@@ -127,3 +127,24 @@ def table(library: dict) -> pd.DataFrame:
                     "setting": P.params_text(m["params"])})  # fmt: skip
         rows.append(row)
     return pd.DataFrame(rows)
+
+
+def choices(df: pd.DataFrame) -> pd.DataFrame:
+    """Per chooser tuner, scene and level: its episodes (n), the share of them that held
+    each library member (a column per member, fractions) and the success rate of the
+    episodes that held it (`sr <member>`)."""
+    d = df[df["member"].notna()] if "member" in df else df.iloc[0:0]
+    if d.empty:
+        raise ValueError("no episode of a chooser tuner (none records the member it held)")
+    d = paired.problem_rows(d)
+    from analysis import metrics
+
+    d = metrics.add_scene(d)
+    rows = []
+    for (tuner, scene, level), g in d.groupby(["tuner", "scene", "level"], sort=False):
+        row = {"tuner": tuner, "scene": scene, "level": level, "n": int(len(g))}
+        for member, h in g.groupby("member", sort=True):
+            row[str(member)] = len(h) / len(g)
+            row[f"sr {member}"] = float(h["success"].mean())
+        rows.append(row)
+    return pd.DataFrame(rows)

@@ -63,6 +63,9 @@ STANDARD_COLUMNS = (
     "swept",
     *RESULT_COLUMNS,
     *DIFFICULTY_COLUMNS,
+    # A chooser's library member held after its first decision (its name; None for
+    # every other tuner): result.extra.tuner, `ChooserTuner.record`.
+    "member",
     "error",
     "finished_at",
     "host",
@@ -198,6 +201,7 @@ def episode_row(record: dict, run: str) -> dict:
     difficulty = result.get("difficulty") or {}
     for name, col in zip(DIFFICULTY_METRICS, DIFFICULTY_COLUMNS, strict=True):
         row[col] = difficulty.get(name)
+    row["member"] = ((result.get("extra") or {}).get("tuner") or {}).get("member")
     if record["status"] == "error" and not row["outcome"]:
         row["outcome"] = "error"
     return row

@@ -136,7 +136,12 @@ def simulate(
             loop.apply(new, obs)
     finally:
         loop.close()
-    return loop.episode_run(ref_path, l_min, wall0, setup.difficulty)
+    run = loop.episode_run(ref_path, l_min, wall0, setup.difficulty)
+    # A tuner with something to say about its episode (a chooser: the member it held).
+    record = getattr(tuner, "record", None)
+    if callable(record):
+        run.result.extra["tuner"] = record()
+    return run
 
 
 class WorldSetup:

@@ -4,7 +4,8 @@ It reads a trained chooser (`tuner.model=PATH`, or the newest
 runs/**/models/<tuner.name>/model.pt; navtuner_cli.learn.chooser), whose
 checkpoint holds the library it was trained on. `reset` applies member 0 (the
 library's best single setting); the first `act` (t = one tuner period, 2 s)
-picks the member from the egocircle it sees and every later call holds it. The
+picks the member from the egocircle it sees and every later call holds it; the
+episode's result keeps the member's name (`result.extra.tuner.member`). The
 members give all seven parameters, so the planner's configured values never
 leak into a member.
 """
@@ -69,3 +70,9 @@ class ChooserTuner:
             x = np.asarray(observation.egocircle, dtype=np.float32).reshape(1, -1)
             self.choice = int(self.chooser.choose(np.nan_to_num(x, nan=1.0))[0])
         return self.members[self.choice]
+
+    def record(self) -> dict:
+        """What the episode's result keeps of this tuner: the member it held after its
+        first decision (member 0 when the episode ended before one)."""
+        j = 0 if self.choice is None else self.choice
+        return {"member": self.library["members"][j]["name"], "member_index": j}

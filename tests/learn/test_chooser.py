@@ -144,8 +144,29 @@ def test_library_build_and_chooser_training_from_the_command_line(tmp_path, caps
 
     assert tuner.act(obs(2)).max_depth == 1.5  # m_b where m_a fails
     assert tuner.act(obs(0)).max_depth == 1.5  # held
+    assert tuner.record() == {"member": "m_b", "member_index": 1}
     tuner.reset(ctx)
+    assert tuner.record()["member"] == "m_a"  # no decision yet: member 0
     assert tuner.act(obs(0)).max_depth == DEFAULTS.max_depth
+
+
+def test_an_episode_records_the_member_and_the_analysis_counts_the_choices(tmp_path):
+    import analysis
+    from analysis import library
+
+    eps = []
+    for seed, (member, ok) in enumerate([("m_a", 1), ("m_a", 0), ("m_b", 1), ("m_a", 1)]):
+        spec, result = make_episode(fraction=1.0, rho=0.75, seed=seed, tuner="chooser",
+                                    kind="chooser", outcome="success" if ok else "collision")  # fmt: skip
+        result.extra["tuner"] = {"member": member, "member_index": int(member == "m_b")}
+        eps.append(({}, spec, result))
+    eps.append(({}, *make_episode(fraction=1.0, rho=0.75, seed=0)))  # DV: no member
+    t = library.choices(analysis.load([write_run(tmp_path / "c", eps)]))
+    assert len(t) == 1
+    r = t.iloc[0]
+    assert (r["tuner"], r["n"]) == ("chooser", 4)
+    assert r["m_a"] == pytest.approx(0.75) and r["m_b"] == pytest.approx(0.25)
+    assert r["sr m_a"] == pytest.approx(2 / 3) and r["sr m_b"] == pytest.approx(1.0)
 
 
 def test_library_and_chooser_errors_are_one_line_exit_2(tmp_path, capsys):
@@ -175,3 +196,19 @@ def test_the_chooser_tuner_refuses_another_observation_size(tmp_path):
     spec = dataclasses.replace(spec, planner=dataclasses.replace(spec.planner, egocircle_bins=256))
     with pytest.raises(NavTunerError, match="reads 512 egocircle values"):
         tuner.reset(TunerContext(spec=spec, world=None, params=DEFAULTS, rng=np.random.default_rng(0)))
+
+
+def test_a_real_episode_keeps_the_member_its_chooser_held(tmp_path):
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tuners"))
+    from tuner_helpers import save_chooser
+
+    from navtuner_cli.config import load_spec
+    from navtuner_cli.experiment.episode import run_episode
+
+    model = save_chooser(tmp_path / "m" / "model.pt")
+    r = run_episode(load_spec(["tuner=chooser", f"tuner.model={model}", "seed=3", "episode.timeout=5"]))
+    assert r.extra["tuner"]["member"] in ("a", "b")
+    # the applied parameters after 2 s are the member's, all seven of them
+    held = r.param_trace[-1]
+    want = {"a": DEFAULTS.max_depth, "b": 1.5}[r.extra["tuner"]["member"]]
+    assert held["max_depth"] == want
