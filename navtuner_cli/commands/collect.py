@@ -58,7 +58,9 @@ def collect(
 
     overrides = list(overrides or [])
     if plan_only:
-        typer.echo(plan_text(overrides, retry_errors=retry_errors, force=force))
+        from navtuner_cli.pipelines.planning import collect_plan_text
+
+        typer.echo(collect_plan_text(overrides, retry_errors=retry_errors, force=force))
         return
     flags = [("--retry-errors", retry_errors), ("--force", force), ("--quiet", quiet)]
     command = recorded_command("collect", flags, overrides)
@@ -77,20 +79,3 @@ def collect(
             err=True,
         )
         raise typer.Exit(EXIT_EPISODE_ERRORS)
-
-
-def plan_text(overrides: list[str], *, retry_errors: bool = False, force: bool = False) -> str:
-    """What `navtuner collect` would run: per parameter its sweep, and how long."""
-    from navtuner_cli.pipelines.collection import plan_collect
-    from navtuner_cli.pipelines.planning import cells_episodes, project
-
-    p = plan_collect(overrides, retry_errors=retry_errors, force=force, connect=False)
-    total = sum(len(sw.cells) for _, sw in p.sweeps)
-    todo = [c for _, sw in p.sweeps for c in sw.todo]
-    lines = [f"collect {p.name}: {total} episodes, {total - len(todo)} done, {len(todo)} to run "
-             f"-> {p.run_dir}"]  # fmt: skip
-    for param, sw in p.sweeps:
-        lines.append(f"  {param}: {len(p.bins[param])} bins x {len(p.rhos)} rho x {p.runs} runs "
-                     f"= {len(sw.cells)} episodes, {len(sw.todo)} to run")  # fmt: skip
-    lines += project(p.sweeps[0][1].cfg, cells_episodes(todo), stage="collect").lines()
-    return "\n".join(lines)

@@ -66,7 +66,9 @@ def sweep(
     if plan_only:
         if multirun:
             raise NavTunerError("--plan plans one sweep: drop -m and give the grid as sweep.axes")
-        typer.echo(plan_text(overrides, retry_errors=retry_errors, force=force))
+        from navtuner_cli.pipelines.planning import sweep_plan_text
+
+        typer.echo(sweep_plan_text(overrides, retry_errors=retry_errors, force=force))
         return
     flags = [("-m", multirun), ("--retry-errors", retry_errors)]
     flags += [("--force", force), ("--quiet", quiet)]
@@ -95,22 +97,3 @@ def sweep(
             err=True,
         )
         raise typer.Exit(EXIT_EPISODE_ERRORS)
-
-
-def plan_text(overrides: list[str], *, retry_errors: bool = False, force: bool = False) -> str:
-    """What `navtuner sweep` would run: its grid, what is done, what is left, how long."""
-    from navtuner_cli.experiment.cells import axes_of
-    from navtuner_cli.experiment.sweep import plan_sweep
-    from navtuner_cli.pipelines.planning import cells_episodes, project
-
-    p = plan_sweep(overrides, retry_errors=retry_errors, force=force, connect=False)
-    seeds = len({c.axes.get("seed") for c in p.cells})
-    lines = [
-        f"sweep {p.name}: {len(p.cells)} episodes ({len(p.cells) // max(seeds, 1)} cells x "
-        f"{seeds} seeds), {p.skipped} done, {len(p.todo)} to run -> {p.run_dir}"
-        + (" (replacing the sweep there)" if p.state == "replace" else "")
-    ]
-    for key, values in axes_of(p.cfg).items():
-        lines.append(f"  {key}: {values}")
-    lines += project(p.cfg, cells_episodes(p.todo)).lines()
-    return "\n".join(lines)

@@ -57,7 +57,9 @@ def tune_static(
 
     overrides = list(overrides or [])
     if plan_only:
-        typer.echo(plan_text(overrides, force=force))
+        from navtuner_cli.pipelines.planning import static_plan_text
+
+        typer.echo(static_plan_text(overrides, force=force))
         return
     flags = [("--retry-errors", retry_errors), ("--force", force), ("--quiet", quiet)]
     command = recorded_command("tune-static", flags, overrides)
@@ -73,25 +75,3 @@ def tune_static(
             err=True,
         )
         raise typer.Exit(EXIT_EPISODE_ERRORS)
-
-
-def plan_text(overrides: list[str], *, force: bool = False) -> str:
-    """What `navtuner tune-static` would run: its studies, and at most how long (a
-    setting drawn twice, or already in a study's ledger, costs nothing)."""
-    from navtuner_cli.pipelines.planning import project
-    from navtuner_cli.pipelines.static_search import most_episodes, plan_static
-
-    p = plan_static(overrides, force=force, connect=False)
-    s = p.settings
-    n_seeds = len(s["seeds"])
-    lines = [f"tune-static {p.name} ({s['space']}, {s['per']}): {len(p.studies)} studies x "
-             f"{s['trials']} trials x {n_seeds} seeds (from {s['seeds'][0]}) -> {p.root}"]  # fmt: skip
-    episodes = []
-    for st in p.studies:
-        n = most_episodes(s, st.fractions)
-        timeout = s["timeout"] if s["timeout"] is not None else float(st.plan.cfg.episode.timeout)
-        episodes += [(st.world, timeout)] * n
-        lines.append(f"  {st.name}: {st.world} at {st.fractions}: at most {n} episodes")
-    proj = project(p.studies[0].plan.cfg, episodes, stage="static")
-    lines += [ln.replace("projected:", "projected, at most:", 1) for ln in proj.lines()]
-    return "\n".join(lines)

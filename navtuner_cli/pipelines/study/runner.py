@@ -325,9 +325,7 @@ def _now() -> str:
 def format_plan(proj: dict, study: Study) -> str:
     """The plan as text: stages, evaluation grid, projection."""
 
-    def hms(s: float) -> str:
-        s = int(round(s))
-        return f"{s // 3600}h{s % 3600 // 60:02d}m" if s >= 3600 else f"{s // 60}m{s % 60:02d}s"
+    from navtuner_cli.pipelines.planning import hms
 
     lines = [
         f"navtuner reproduce --scale {study.scale}: {study.description}",
