@@ -168,3 +168,48 @@ def train(x: np.ndarray, y: np.ndarray, settings: ChooserSettings, seed: int = 0
         "validation": outcome_of(chooser.choose(x[va]), y[va]),
     }
     return chooser, metrics, history
+
+
+def auc(score: np.ndarray, label: np.ndarray) -> float:
+    """Area under the ROC curve of `score` for the bool `label` (ties count half);
+    NaN when either class is empty. 0.5: the score says nothing."""
+    from scipy.stats import rankdata
+
+    label = np.asarray(label, dtype=bool)
+    n1, n0 = int(label.sum()), int((~label).sum())
+    if n1 == 0 or n0 == 0:
+        return float("nan")
+    ranks = rankdata(np.asarray(score, dtype=float))
+    return float((ranks[label].sum() - n1 * (n1 + 1) / 2) / (n1 * n0))
+
+
+def cross_validated(x, y, settings: ChooserSettings, seed: int = 0, folds: int = 4) -> dict:
+    """How well the first observation predicts which member succeeds, out of sample:
+    every problem scored by a chooser trained on the other folds (seeded folds).
+
+    - auc_success[j]: AUC of member j's estimate for its own success;
+    - auc_discordant[j] (j > 0): on the problems where exactly one of member 0 and
+      member j succeeds, AUC of (estimate j - estimate 0) for "j is the one": what
+      a chooser needs, since elsewhere its choice changes nothing;
+    - outcome: `outcome_of` the out-of-fold choices, beside member 0 and best-of-K."""
+    x = np.asarray(x, dtype=np.float32)
+    y = np.asarray(y, dtype=bool)
+    order = np.random.default_rng([int(seed), 17]).permutation(len(x))
+    probs = np.zeros(y.shape, dtype=float)
+    for f in range(folds):
+        test = np.sort(order[f::folds])
+        train_rows = np.setdiff1d(np.arange(len(x)), test)
+        model, _, _ = train(x[train_rows], y[train_rows], settings, seed=seed * folds + f)
+        probs[test] = model.probs(x[test])
+    k = y.shape[1]
+    disc = []
+    for j in range(1, k):
+        only = y[:, j] != y[:, 0]
+        disc.append(auc(probs[only, j] - probs[only, 0], y[only, j]))
+    return {
+        "folds": int(folds),
+        "auc_success": [auc(probs[:, j], y[:, j]) for j in range(k)],
+        "auc_discordant": disc,
+        "discordant": [int((y[:, j] != y[:, 0]).sum()) for j in range(1, k)],
+        "outcome": outcome_of(choose(probs, settings.margin), y),
+    }

@@ -212,3 +212,16 @@ def test_a_real_episode_keeps_the_member_its_chooser_held(tmp_path):
     held = r.param_trace[-1]
     want = {"a": DEFAULTS.max_depth, "b": 1.5}[r.extra["tuner"]["member"]]
     assert held["max_depth"] == want
+
+
+def test_auc_by_hand_and_cross_validation_tells_signal_from_none():
+    assert C.auc(np.array([0.1, 0.4, 0.35, 0.8]), np.array([0, 0, 1, 1], bool)) == pytest.approx(0.75)
+    assert C.auc(np.array([1.0, 1.0]), np.array([1, 0], bool)) == pytest.approx(0.5)
+    assert np.isnan(C.auc(np.array([0.1, 0.2]), np.array([1, 1], bool)))
+    x, y, _ = K.member_choice(400, k=3, seed=0)
+    cv = C.cross_validated(x, y, C.ChooserSettings(), seed=0, folds=4)
+    # the best any score reaches here is below 1 (labels are noisy): about 0.9
+    assert min(cv["auc_discordant"]) > 0.8 and cv["outcome"]["n"] == 400
+    rng = np.random.default_rng(2)
+    noise = C.cross_validated(rng.random(x.shape).astype(np.float32), y, C.ChooserSettings(), seed=0)
+    assert max(abs(a - 0.5) for a in noise["auc_discordant"]) < 0.15
