@@ -42,7 +42,9 @@ def training_data(table: dict, runs: list[Path] | None = None):
     names = lib.member_names(table)
     absent = [n for n in names if n not in s.columns]
     if absent:
-        raise NavTunerError(f"member {absent[0]!r} has no episodes on the shared problems of {runs[0]}")
+        raise NavTunerError(
+            f"member {absent[0]!r} has no episodes on the shared problems of {runs[0]}"
+        )
     d = paired.fixed_rows(df)
     first = d[d["config"] == names[0]].drop_duplicates(["scene", "level", "seed"])
     idx = zip(first["scene"], first["level"], first["seed"], strict=True)
@@ -71,6 +73,9 @@ def train(
     settings = settings or C.ChooserSettings()
     x, y, problems = training_data(table, runs)
     model, metrics, history = C.train(x, y, settings, seed=seed, log=log)
+    # Whether the first observation predicts the member that succeeds at all, measured
+    # out of fold on every problem (the validation split above is a quarter of them).
+    metrics["cross_validated"] = C.cross_validated(x, y, settings, seed=seed)
     seeds = problems.get_level_values("seed")
     meta = checkpoint.standard_meta(
         kind=C.KIND,
@@ -80,8 +85,10 @@ def train(
         margin=settings.margin,
         library={**table, "source": str(library_path)},
         train_seed=int(seed),
-        settings={k: (list(v) if isinstance(v, tuple) else v)
-                  for k, v in dataclasses.asdict(settings).items()},  # fmt: skip
+        settings={
+            k: (list(v) if isinstance(v, tuple) else v)
+            for k, v in dataclasses.asdict(settings).items()
+        },  # fmt: skip
         problems=int(len(x)),
         problem_seeds=[int(seeds.min()), int(seeds.max())],
         metrics=metrics,
@@ -92,19 +99,34 @@ def train(
         w = csv.DictWriter(fh, fieldnames=list(history[0]))
         w.writeheader()
         w.writerows(history)
-    atomic.write_json(out / "metrics.json", {"name": name, "train_seed": int(seed), **metrics}, indent=2)
+    atomic.write_json(
+        out / "metrics.json", {"name": name, "train_seed": int(seed), **metrics}, indent=2
+    )
     return metrics
 
 
 def metrics_text(metrics: dict) -> str:
     v = metrics["validation"]
     share = ", ".join(f"{100 * s:.0f}" for s in v["chosen_share"])
-    return (
+    text = (
         f"held-out {v['n']} problems: chosen {100 * v['sr_chosen']:.1f} %, member 0 "
         f"{100 * v['sr_member0']:.1f} %, best-of-K {100 * v['sr_best_of_k']:.1f} % "
         f"(members chosen, %: {share}); kept epoch {metrics['kept_epoch']} of "
         f"{metrics['epochs_run']} ({metrics['stop']})"
     )
+    cv = metrics.get("cross_validated")
+    if cv:
+        o = cv["outcome"]
+        disc = ", ".join(
+            f"member {j + 1}: {a:.2f} on {n}"
+            for j, (a, n) in enumerate(zip(cv["auc_discordant"], cv["discordant"], strict=True))
+        )
+        text += (
+            f"\n{cv['folds']}-fold out of sample, all {o['n']} problems: chosen {100 * o['sr_chosen']:.1f} %, "
+            f"member 0 {100 * o['sr_member0']:.1f} %; AUC of the discordant choice ({disc} "
+            "problems where only one of member 0 and it succeeds; 0.5 = no signal)"
+        )
+    return text
 
 
 def dumps(metrics: dict) -> str:

@@ -125,6 +125,9 @@ def test_library_build_and_chooser_training_from_the_command_line(tmp_path, caps
     assert metrics["train_seed"] == 1 and metrics["validation"]["sr_chosen"] == pytest.approx(1.0)
     assert (train / "history.csv").read_text().startswith("epoch,")
     assert "held-out 30 problems: chosen 100.0 %, member 0 " in text
+    cv = metrics["cross_validated"]  # the egocircle tells m_b's problems apart
+    assert cv["outcome"]["n"] == 120 and cv["auc_discordant"][0] > 0.9
+    assert "4-fold out of sample, all 120 problems" in text
 
     # the tuner: member 0 until its first call, then the member picked there, held
     from navtuner_cli.tuners.registry import make_tuner
