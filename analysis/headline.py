@@ -64,7 +64,7 @@ def _systems(d: pd.DataFrame) -> list[tuple[str, str]]:
 def _cells(d: pd.DataFrame, names: list[str]):
     """Per (scene, fraction): a (systems x problems) success matrix over the problems
     every system ran (the DV rows being the fixed tuner at its defaults)."""
-    key = [*paired.CELL, "seed"]
+    key = paired.KEY
     series = []
     for name in names:
         rows = d[paired.dv_mask(d)] if name == "fixed" else d[d["tuner"] == name]
@@ -187,7 +187,7 @@ def table2_paired(ev: pd.DataFrame, world: str = "maze", fraction: float | None 
         return None
     d, fraction = got
     d = paired.problem_rows(d)
-    key = [*paired.CELL, "seed"]
+    key = paired.KEY
     rows = []
     for walls in ("same", "different"):
         g = d[d["walls"] == walls]

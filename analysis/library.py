@@ -42,16 +42,17 @@ def success_matrix(df: pd.DataFrame) -> tuple[pd.DataFrame, dict[str, dict]]:
     d = paired.fixed_rows(df)
     reference = d["jitter"].value_counts().index[0]
     d = d[d["jitter"] == reference]
-    d = d.drop_duplicates(["scene", *paired.CELL, "seed", "config"])
+    d = d.drop_duplicates([*paired.KEY, "config"])
     s = d.pivot_table(
-        index=["scene", "level", "seed"], columns="config", values="success", aggfunc="first"
+        index=["scene", "level", "world_index", "seed"],
+        columns="config",
+        values="success",
+        aggfunc="first",
     ).dropna()
     if s.empty:
         raise ValueError("the candidates share no problem (run them on the same seeds and cells)")
     first = d.drop_duplicates("config").set_index("config")
-    params = {
-        c: {n: _plain(first.loc[c, f"param.{n}"], n) for n in P.NAMES} for c in s.columns
-    }
+    params = {c: {n: _plain(first.loc[c, f"param.{n}"], n) for n in P.NAMES} for c in s.columns}
     return s.astype(bool), params
 
 

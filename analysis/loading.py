@@ -54,6 +54,10 @@ STANDARD_COLUMNS = (
     "tuner",
     "tuner_kind",
     "tuner_model",
+    # the robot's footprint radius [m] and the sensor's field of view [deg]: which robot
+    # drove (the study's Turtlebot 2 and depth camera, or BARN's Jackal-like lidar robot)
+    "robot_radius",
+    "sensor_fov",
     "seed",
     "rho",
     "placement",
@@ -75,6 +79,8 @@ _NUMERIC = (
     "world_index",
     "start_jitter",
     "yaw_jitter",
+    "robot_radius",
+    "sensor_fov",
     "seed",
     "rho",
     "fraction",
@@ -138,7 +144,6 @@ def _read_table(path: Path, run: str) -> list[dict]:
     return [{**r, "run": run} for r in df.to_dict("records")]
 
 
-
 def _run_name(ledger: Path, root: Path) -> str:
     """The run's name: the root's name, plus the job folder for nested ledgers."""
     root = root if root.is_dir() else root.parent
@@ -182,6 +187,8 @@ def episode_row(record: dict, run: str) -> dict:
         tuner=tuner.get("name"),
         tuner_kind=tuner.get("kind"),
         tuner_model=tuner.get("model") or None,
+        robot_radius=(spec.get("robot") or {}).get("radius"),
+        sensor_fov=(spec.get("sensor") or {}).get("fov_deg"),
         seed=spec.get("seed"),
         rho=obstacles.get("rho"),
         placement=obstacles.get("placement"),
@@ -360,7 +367,9 @@ def read_eval_log(path: Path | str, reference: bool = False) -> pd.DataFrame:
     try:
         log = pd.read_csv(path)
     except Exception as exc:
-        raise NavTunerError(f"unreadable greedy evaluation file {path}: {str(exc).strip()[:200]}") from None
+        raise NavTunerError(
+            f"unreadable greedy evaluation file {path}: {str(exc).strip()[:200]}"
+        ) from None
     need = set(REFERENCE_COLUMNS if reference else EVAL_COLUMNS)
     missing = need - set(log.columns)
     if missing or log.empty:

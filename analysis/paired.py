@@ -66,7 +66,9 @@ def paired_interval(a: int, b: int, c: int, d: int, z: float = Z95) -> tuple[flo
     return max(diff - half, -1.0), min(diff + half, 1.0)
 
 
-def detectable_difference(n: int, discordant: float, alpha: float = 0.05, power: float = POWER) -> float:
+def detectable_difference(
+    n: int, discordant: float, alpha: float = 0.05, power: float = POWER
+) -> float:
     """Smallest |p1 - p2| a McNemar test on `n` pairs detects with `power`, when a
     fraction `discordant` of the pairs disagree (Connor 1987:
     n = (z_a sqrt(psi) + z_b sqrt(psi - d^2))^2 / d^2, solved for d)."""
@@ -123,8 +125,13 @@ def problem_rows(ev: pd.DataFrame) -> pd.DataFrame:
     d = ev.copy()
     # rho only tells problems apart under uniform placement.
     d["rho"] = np.where(d["placement"] == "uniform", d["rho"].astype(float), np.nan)
+    index = d["world_index"] if "world_index" in d else pd.Series(0, index=d.index)
+    d["world_index"] = pd.to_numeric(index, errors="coerce").fillna(0).astype(int)
     d["success"] = metrics.is_success(d).to_numpy()
-    d["level"] = [level_label(p, r, f) for p, r, f in zip(d["placement"], d["rho"], d["fraction"], strict=True)]
+    d["level"] = [
+        level_label(p, r, f)
+        for p, r, f in zip(d["placement"], d["rho"], d["fraction"], strict=True)
+    ]
     return d
 
 
@@ -136,7 +143,9 @@ def dv_mask(d: pd.DataFrame) -> pd.Series:
     return fixed & metrics.defaults_mask(d)
 
 
-KEY = [*CELL, "seed"]  # one navigation problem
+# One navigation problem: its cell, the world's index (BARN's worlds share their seeds;
+# 0 elsewhere) and the seed.
+KEY = [*CELL, "world_index", "seed"]
 
 
 def outcomes(rows: pd.DataFrame) -> pd.DataFrame:
@@ -349,9 +358,13 @@ def _jitter(d: pd.DataFrame) -> pd.Series:
 def wide(g: pd.DataFrame) -> pd.DataFrame:
     """Success per problem (rows: seed) and configuration (columns), on the problems
     every configuration finished."""
-    return g.drop_duplicates([*CELL, "seed", "config"]).pivot_table(
-        index="seed", columns="config", values="success", aggfunc="first"
-    ).dropna()
+    return (
+        g.drop_duplicates([*KEY, "config"])
+        .pivot_table(
+            index=["world_index", "seed"], columns="config", values="success", aggfunc="first"
+        )
+        .dropna()
+    )
 
 
 def _noise_floor(ref: pd.DataFrame, perturbed: pd.DataFrame, prefer: str) -> dict:

@@ -18,6 +18,7 @@ from pathlib import Path
 import pandas as pd
 
 from analysis import (
+    barn,
     by_difficulty,
     figures,
     headline,
@@ -121,6 +122,9 @@ def build(
         ("Training seeds", lambda: _training_seeds(ev)),
         ("Headroom", lambda: _headroom(df)),
         ("Difficulty", lambda: _difficulty(ev)),
+        ("BARN", lambda: _barn(df, run_dirs)),
+        ("BARN paths", lambda: _barn_paths(df, run_dirs)),
+        ("BARN difficulty", lambda: _barn_difficulty(df)),
         ("DQN training", lambda: _training(run_dirs, rep.notes)),
         ("Greedy learning curves", lambda: _greedy(run_dirs, rep.notes)),
         ("Static search", lambda: _static_search(df, run_dirs, rep.notes)),
@@ -198,12 +202,17 @@ def _headline(ev):
         "the differences from "
         "egoTEB with their bootstrap intervals; p McNemar: exact test on all pooled pairs; "
         "p dSR: two-sided bootstrap. "
-        + ("Paper: SR 85.2 -> 96.3 %, dSR 19.5 -> 3.5 % (7D), dSR 6 % (2D). "
-           if t.attrs.get("like_paper") else
-           "The paper's numbers (means over its five scenes) are left out beside this mean over "
-           f"{int(t['scenes'].iloc[0])}. ")
-        + ("" if t.attrs.get("has_dsr") else
-           "dSR is left out: every scene was run at one obstacle level only. ")
+        + (
+            "Paper: SR 85.2 -> 96.3 %, dSR 19.5 -> 3.5 % (7D), dSR 6 % (2D). "
+            if t.attrs.get("like_paper")
+            else "The paper's numbers (means over its five scenes) are left out beside this mean over "
+            f"{int(t['scenes'].iloc[0])}. "
+        )
+        + (
+            ""
+            if t.attrs.get("has_dsr")
+            else "dSR is left out: every scene was run at one obstacle level only. "
+        )
         + f"The 2D NavTuner here is {t['tuner'].iloc[1] if len(t) > 1 else '-'}.",
         figure="headline",
         tables=[
@@ -398,8 +407,14 @@ def _paired_best_fixed(ev):
         f"pairs). {among} The figure shows every row up to {figures.FOREST_MAX_ROWS}, else "
         "the pooled ('all') rows.",
         figure="paired_vs_best_fixed",
-        tables=[Table("paired_vs_best_fixed", "Paired vs the best fixed setting",
-                      paired.in_points(t), _digits(t, 1, _COUNTS))],
+        tables=[
+            Table(
+                "paired_vs_best_fixed",
+                "Paired vs the best fixed setting",
+                paired.in_points(t),
+                _digits(t, 1, _COUNTS),
+            )
+        ],
     )
     return item, lambda: figures.paired_forest(t, reference="best fixed")
 
@@ -439,7 +454,14 @@ def _training_seeds(ev):
 def _headroom(df):
     h = paired.headroom(df)
     shown = h.copy()
-    for col in ("sr_dv", "sr_best_config", "sr_best_of_k", "gain_best_of_k", "all_agree", "noise_flip"):
+    for col in (
+        "sr_dv",
+        "sr_best_config",
+        "sr_best_of_k",
+        "gain_best_of_k",
+        "all_agree",
+        "noise_flip",
+    ):
         shown[col] = 100 * shown[col]
     noise = bool((h["noise_n"] > 0).any())
     if not noise:
@@ -505,6 +527,116 @@ def _difficulty(ev):
         ],
     )
     return item, lambda: by_difficulty.figure(ev)
+
+
+_BARN_COUNTS = {"runs": 0, "worlds": 0, "tuner_only": 0, "reference_only": 0,
+                "worlds_better": 0, "worlds_worse": 0}  # fmt: skip
+
+
+def _barn_digits(t) -> dict:
+    """Counts as integers, scores to 3 places, rates and differences in points to 1."""
+    scores = ("score_tuner", "score_reference", "score_diff", "score_lo", "score_hi")
+    return _digits(t, 1, {**_BARN_COUNTS, **dict.fromkeys(scores, 3)})
+
+
+def _has_barn(df) -> bool:
+    return "barn_score" in df and bool(df["barn_score"].notna().any())
+
+
+def _barn(df, run_dirs):
+    if not _has_barn(df):
+        return None, None  # no BARN runs: not a BARN report
+    summary = barn.summary_with_published(df)
+    vs_dv = barn.barn_paired(df, metrics.FIXED_PRESET)
+    vs_best = barn.barn_paired(df, None)
+    best = ", ".join(
+        f"{r}: {style.tuner_label(t)}" for r, t in barn.best_fixed(barn.runs_table(df)).items()
+    )
+    paired_caption = (
+        "Per robot, on the runs both finished (same world, same seed): per run, success "
+        "rates and their difference in percentage points with its 95 % paired interval, "
+        "exact McNemar p on the discordant runs (tuner_only, reference_only) and mdd, the "
+        "smallest difference these runs detect with 80 % power; per world, the mean BARN "
+        "score over the worlds, the mean of the per-world differences with its 95 % t "
+        "interval, the Wilcoxon signed-rank p and the worlds better / worse."
+    )
+    item = Item(
+        "barn",
+        "BARN: the benchmark's table and every tuner paired",
+        "BARN's test (docs/barn.md): per world, over its runs, the mean score "
+        "(success x OT / clip(AT, 2 OT, 8 OT), OT = reference length / 2 m/s), the success, "
+        "collision and timeout rates and the mean time of the successes [s]; then each "
+        "averaged over the worlds. The last row is the published DWA baseline, another robot "
+        "(a Jackal at up to 2 m/s) in another simulator (Gazebo): a reference, not a pair. "
+        f"Best fixed setting (highest mean score among the fixed and static tuners, chosen on "
+        f"these runs, so in hindsight): {best}. " + paired_caption,
+        figure=None,
+        tables=[
+            Table(
+                "barn_table",
+                "BARN table",
+                summary,
+                {**dict.fromkeys(summary.columns, 3), "worlds": 0, "runs": 0, "time": 2},
+            ),  # fmt: skip
+            Table(
+                "barn_paired_vs_dv",
+                "BARN, paired vs DV",
+                paired.in_points(vs_dv),
+                _barn_digits(vs_dv),
+            ),
+            Table(
+                "barn_paired_vs_best_fixed",
+                "BARN, paired vs the best fixed setting",
+                paired.in_points(vs_best),
+                _barn_digits(vs_best),
+            ),
+        ],
+    )
+    return item, None
+
+
+def _barn_shown(df) -> list[str]:
+    """DV, then the tuner with the best mean BARN score (the paths and difficulty figures)."""
+    runs = barn.runs_table(df)
+    score = runs.groupby("tuner")["barn_score"].mean().sort_values(ascending=False, kind="stable")
+    shown = [metrics.FIXED_PRESET] if metrics.FIXED_PRESET in score.index else []
+    shown += [t for t in score.index if t not in shown][:1]
+    return shown
+
+
+def _barn_paths(df, run_dirs):
+    if not _has_barn(df):
+        return None, None
+    shown = _barn_shown(df)
+    fig = barn.paths_figure(df, run_dirs, shown)
+    if fig is None:
+        raise ValueError(
+            "the ledgers hold no driven paths (episode.record_trace off, or archived tables)"
+        )
+    item = Item(
+        "barn_paths",
+        "BARN: driven paths in three test worlds",
+        f"The paths of {' and '.join(style.tuner_label(t) for t in shown)} on the first seed of "
+        f"three test worlds: the lowest, middle and highest mean score of {style.tuner_label(shown[0])}. "
+        "Cylinders as BARN places them; the robot senses them, its map is empty.",
+        figure="barn_paths",
+    )
+    return item, lambda: fig
+
+
+def _barn_difficulty(df):
+    if not _has_barn(df):
+        return None, None
+    table = barn.score_vs_difficulty(df, _barn_shown(df))
+    item = Item(
+        "barn_difficulty",
+        "BARN: score per world vs the world's difficulty",
+        "Each point one test world: the mean BARN score of its runs against the BARN "
+        "difficulty metrics along its reference path (Perille et al. 2020; see Difficulty).",
+        figure="barn_difficulty",
+        tables=[Table("barn_worlds", "BARN score per world", table, 3)],
+    )
+    return item, lambda: barn.difficulty_figure(table)
 
 
 def _training(run_dirs, notes):
@@ -762,11 +894,17 @@ def _index_blocks(rep: Report, formats, meta, counts, errs, now: str) -> list:
         P.Frame(runs, 3),
     ]  # fmt: skip
     blocks += [
-        P.Heading(2, P.text("Episodes per cell (", ("link", "csv", "episode_counts.csv"), ")"),
-                  id="counts"),
+        P.Heading(
+            2,
+            P.text("Episodes per cell (", ("link", "csv", "episode_counts.csv"), ")"),
+            id="counts",
+        ),
         P.Frame(counts, 3),
-        P.Heading(2, P.text(f"Error episodes: {len(errs)} (", ("link", "csv", "errors.csv"), ")"),
-                  id="errors"),
+        P.Heading(
+            2,
+            P.text(f"Error episodes: {len(errs)} (", ("link", "csv", "errors.csv"), ")"),
+            id="errors",
+        ),
     ]
     shown = errs.head(100)
     if len(errs):

@@ -76,6 +76,7 @@ class StaticSpec:
     per: str = "level"  # level: one study per (world, level); world: one per world
     worlds: list[str] = field(default_factory=lambda: ["maze"])
     levels: list[float] = field(default_factory=lambda: [1.0])  # obstacle fractions
+    axes: dict[str, Any] = field(default_factory=dict)  # extra sweep axes of every trial
     sampler_seed: int = 0  # TPE sampler seed
     startup: int | None = None  # random trials before TPE models; null: min(10, trials // 3)
     timeout: float | None = None  # episode time limit [s]; null: episode.timeout
@@ -157,7 +158,7 @@ def normalize_overrides(overrides: list[str] | tuple[str, ...]) -> list[str]:
     """
     out = []
     for ov in overrides:
-        if ov.startswith("sweep.axes=") or ov.startswith("sweep.axes."):
+        if ov.startswith(("sweep.axes=", "sweep.axes.", "static.axes=", "static.axes.")):
             ov = "++" + ov
         elif ov.startswith("tuner.params."):
             # The fixed tuner's overrides live in a free dict: add or replace a key.
@@ -411,6 +412,12 @@ def _seed_count_or_list(key: str, value) -> None:
         raise NavTunerError(f"{key} must be a count >= 1 or a list of seeds, got {value!r}")
 
 
+def _indices(key: str, value) -> None:
+    if not all(_is_count(i) and i >= 0 for i in value):
+        raise NavTunerError(f"{key} must hold world indices >= 0, got {list(value)!r}")
+    _once_each(key, value, "world index")
+
+
 def world_names() -> list[str]:
     """The world presets of conf/world/."""
     return sorted(p.stem for p in (conf_dir() / "world").glob("*.yaml"))
@@ -483,7 +490,9 @@ def _world_rules() -> dict[str, Rule]:
         "world.start_jitter": NONNEG.about(
             "start position jitter drawn from the seed (BARN's runs; elsewhere a perturbation)", "m"
         ),
-        "world.yaw_jitter": Real(0.0, 180.0).about("start heading jitter drawn from the seed", "deg"),
+        "world.yaw_jitter": Real(0.0, 180.0).about(
+            "start heading jitter drawn from the seed", "deg"
+        ),
         "obstacles.count": Int(0, null=True).about(
             "exact number of obstacles; null: obstacles.fraction"
         ),
@@ -525,7 +534,9 @@ def _robot_rules() -> dict[str, Rule]:
         "sensor.fov_deg": Real(gt=0.0, hi=360.0).about("horizontal field of view", "deg"),
         "sensor.rays": COUNT.about("columns of the depth scan"),
         "sensor.range_min": NONNEG.about("nearest distance sensed", "m"),
-        "sensor.range_max": POS.about("usable range; a ray without a return reads range_max + 1", "m"),
+        "sensor.range_max": POS.about(
+            "usable range; a ray without a return reads range_max + 1", "m"
+        ),
         "sensor.clip": POS.about("hard clip of the sensor", "m"),
         "sensor.raycast": OneOf("compiled", "pybullet").about(
             "compiled: planar rays against the solids' footprints; pybullet: its ray test on "
@@ -544,7 +555,9 @@ def _planner_rules() -> dict[str, Rule]:
         "planner.goal_tolerance": POS.about("distance to the goal that counts as arrived", "m"),
         "planner.egocircle_points_per_bin": COUNT.about("nearest points kept per egocircle bin"),
         "planner.gap_max_width": Real(gt=0.0, hi=2 * math.pi).about("wider gaps are split", "rad"),
-        "planner.band_spacing": POS.about("pose spacing of a band (TEB dt_ref 0.3 s at max_v)", "m"),
+        "planner.band_spacing": POS.about(
+            "pose spacing of a band (TEB dt_ref 0.3 s at max_v)", "m"
+        ),
         "planner.max_band_poses": Int(2).about("poses of a candidate band at most"),
         "planner.optimisation_iterations": Int(0).about("band optimiser iterations per cycle"),
         "planner.max_step": POS.about("per-iteration cap of a pose's displacement", "m"),
@@ -574,7 +587,9 @@ def _planner_rules() -> dict[str, Rule]:
         "planner.unreachable_end_penalty": NONNEG.about(
             "cost-to-go allowance for a band ending on an inscribed cell", "m"
         ),
-        "planner.static_in_egocircle": FLAG.about("map obstacles near the robot join the egocircle"),
+        "planner.static_in_egocircle": FLAG.about(
+            "map obstacles near the robot join the egocircle"
+        ),
         "planner.turn_lookahead": POS.about("band point that decides a turn in place", "m"),
         "planner.turn_speed_floor": FRACTION.about("share of max_v allowed at the full turn rate"),
         "planner.footprint_padding": NONNEG.about(
@@ -669,6 +684,10 @@ def _tuner_rules() -> dict[str, Rule]:
         "tuner.dqn.train_seed": Int(0, 2**30 - 1, null=True).about(
             "the training's seed (worlds, exploration, network); null: seed"
         ),
+        "tuner.dqn.world_indices": Rule("list", check=_indices).about(
+            "world indices the training cycles through, rollout i in entry i mod n "
+            "(BARN's training worlds); []: world.index"
+        ),
     }
 
 
@@ -737,11 +756,12 @@ def _orchestration_rules() -> dict[str, Rule]:
         "static.per": OneOf("level", "world").about(
             "one study per (world, level), or one per world"
         ),
-        "static.worlds": Rule("list", nonempty=True, check=_known_worlds).about(
-            "worlds searched"
-        ),
+        "static.worlds": Rule("list", nonempty=True, check=_known_worlds).about("worlds searched"),
         "static.levels": Rule("list", nonempty=True, check=_fractions).about(
             "obstacle fractions searched"
+        ),
+        "static.axes": Rule("dict").about(
+            "extra sweep axes every trial runs over, e.g. {world.index: [...]} (BARN's training worlds)"
         ),
         "static.sampler_seed": Int().about("TPE sampler seed"),
         "static.startup": Int(1, null=True).about(
@@ -978,7 +998,7 @@ def _names() -> list[str]:
 
 
 def _did_you_mean(name: str, known: list[str]) -> str:
-    """"did you mean A, B?" with the known names nearest `name`, else those nearest by
+    """ "did you mean A, B?" with the known names nearest `name`, else those nearest by
     their last dotted part (`rollouts` finds `tuner.dqn.rollouts`), else the top-level
     names."""
     import difflib

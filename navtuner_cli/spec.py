@@ -109,13 +109,17 @@ class PlannerSpec:
     hash_cell: float = 0.25  # obstacle lookup grid cell [m]
     costmap_inflation_radius: float = 0.5  # cost decays to zero at this distance [m]
     costmap_cost_scaling: float = 10.0  # exponential decay rate of the inflation cost [1/m]
-    unreachable_end_penalty: float = 5.0  # cost-to-go allowance for a band ending on an inscribed cell [m]
+    unreachable_end_penalty: float = (
+        5.0  # cost-to-go allowance for a band ending on an inscribed cell [m]
+    )
     static_in_egocircle: bool = True  # map obstacles near the robot join the egocircle
     turn_lookahead: float = 0.3  # band point that decides a turn in place [m]
     turn_speed_floor: float = 0.2  # fraction of max_v allowed at the full turn rate
     footprint_padding: float = 0.02  # added to the robot radius in the feasibility check [m]
     footprint_model: str = "point"  # point | circular: where TEB's obstacle distances start
-    blocked_replan_range: float = 0.0  # a blockage this near on the path replans now [m]; -1: d_LA, 0: never
+    blocked_replan_range: float = (
+        0.0  # a blockage this near on the path replans now [m]; -1: d_LA, 0: never
+    )
     recovery_after: float = 1.0  # infeasible this long: rotate in place [s]
     recovery_turn_rate: float = 0.75  # [rad/s]
     recovery_speed: float = 0.1  # forward escape speed from an obstacle behind [m/s]
@@ -164,7 +168,9 @@ class DQNSpec:
     checkpoint_every: int = 50  # rollouts between checkpoints
     actors: int = 2  # parallel rollout processes (1 = in the learner's process)
     episode_timeout: float = 600.0  # training episode time limit [s]
-    no_progress_timeout: float = 60.0  # training rollouts end as `stuck` after this long without progress [s]
+    no_progress_timeout: float = (
+        60.0  # training rollouts end as `stuck` after this long without progress [s]
+    )
     eval_every: int = 100  # rollouts between greedy-policy snapshots (0: none)
     eval_episodes: int = 50  # held-out training-distribution episodes per snapshot
     eval_seed_start: int = 90000  # their seeds: eval_seed_start .. + eval_episodes - 1
@@ -172,6 +178,10 @@ class DQNSpec:
     # None: the episode seed `seed`. A preset such as dqn_7d_s1 names its own, so that
     # the study trains one preset on several seeds. Added later: see ADDED_FIELDS.
     train_seed: int | None = None
+    # The world indices the training runs in (BARN's training worlds): rollout i in
+    # world_indices[i mod n], each greedy snapshot once in each of its first
+    # eval_episodes; empty: the composed world.index. Added later: see ADDED_FIELDS.
+    world_indices: list[int] = field(default_factory=list)
 
 
 @dataclass
@@ -260,6 +270,7 @@ ADDED_FIELDS: tuple[tuple[tuple[str, ...], str, Any], ...] = (
     (("tuner", "supervised"), "patience", None),
     (("tuner", "supervised"), "min_delta", 0.0),
     (("tuner", "dqn"), "train_seed", None),
+    (("tuner", "dqn"), "world_indices", []),
     (("world",), "index", 0),
     (("world",), "start_jitter", 0.0),
     (("world",), "yaw_jitter", 0.0),
@@ -285,8 +296,8 @@ def without_added_defaults(data: dict) -> dict:
             continue
         value = section[name]
         # 0 and 0.0 are one value; False is not (to Python `False == 0.0`)
-        same = value is None if absent is None else (
-            not isinstance(value, bool) and value == absent
+        same = (
+            value is None if absent is None else (not isinstance(value, bool) and value == absent)
         )
         if same:
             del section[name]

@@ -14,6 +14,7 @@ seed_start: 20000  # searches use seeds 20000-29999: never the collection's or e
 per: level
 worlds: [maze]
 levels: [1.0]
+axes: {}  # extra sweep axes every trial runs over, e.g. {world.index: [1, 2, ...]} on BARN
 sampler_seed: 0
 startup: null  # random trials before TPE models the rest; null = min(10, trials // 3)
 timeout: null  # [s]; null = episode.timeout

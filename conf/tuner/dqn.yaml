@@ -36,3 +36,4 @@ dqn:
   eval_every: 100  # rollouts between greedy snapshots (0: none); evaluated after training
   eval_episodes: 50  # held-out training-distribution episodes per snapshot
   eval_seed_start: 90000  # their seeds (training rollouts use seeds >= 2^30)
+  world_indices: []  # worlds the training cycles through (BARN's training worlds); []: world.index

@@ -46,8 +46,8 @@ def training_data(table: dict, runs: list[Path] | None = None):
             f"member {absent[0]!r} has no episodes on the shared problems of {runs[0]}"
         )
     d = paired.fixed_rows(df)
-    first = d[d["config"] == names[0]].drop_duplicates(["scene", "level", "seed"])
-    idx = zip(first["scene"], first["level"], first["seed"], strict=True)
+    first = d[d["config"] == names[0]].drop_duplicates(["scene", "level", "world_index", "seed"])
+    idx = zip(first["scene"], first["level"], first["world_index"], first["seed"], strict=True)
     key_of = dict(zip(idx, first["key"], strict=True))
     ledgers = [p for r in runs for p in loading.find_ledgers(r) if p.suffix == ".sqlite"]
     ego = first_samples(ledgers, key_of.values())

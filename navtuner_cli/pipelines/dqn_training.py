@@ -71,7 +71,12 @@ import numpy as np
 from navtuner_cli import atomic
 from navtuner_cli import params as P
 from navtuner_cli.errors import NavTunerError
-from navtuner_cli.learn.training_world import TRAIN_WORLD, training_episode  # noqa: F401 - re-exported
+from navtuner_cli.learn.training_world import (  # noqa: F401 - TRAIN_WORLD re-exported
+    TRAIN_WORLD,
+    rollout_world,
+    train_world,
+    training_episode,
+)
 from navtuner_cli.runfolder import MODEL_FILE, SNAPSHOT_DIR
 from navtuner_cli.runfolder import TRAIN_CURVES_FILE as CURVES_FILE
 from navtuner_cli.runfolder import TRAIN_LOG_COLUMNS as LOG_COLUMNS  # noqa: F401 - re-exported
@@ -81,7 +86,14 @@ from navtuner_cli.spec import EpisodeSpec, without_added_defaults
 
 SR_WINDOW = 50  # rollouts in the logged success rate
 # Not part of the config hash: they change how long or how wide, not what is learnt.
-_UNHASHED = ("rollouts", "checkpoint_every", "actors", "eval_every", "eval_episodes", "eval_seed_start")
+_UNHASHED = (
+    "rollouts",
+    "checkpoint_every",
+    "actors",
+    "eval_every",
+    "eval_episodes",
+    "eval_seed_start",
+)
 
 
 @dataclass
@@ -126,7 +138,7 @@ def prepare(overrides=(), name: str | None = None, note=None) -> TrainSetup:
     from navtuner_cli.policy import checkpoint
     from navtuner_cli.tuners.registry import check_spec
 
-    cfg = compose([*TRAIN_WORLD, *overrides])
+    cfg = compose([*train_world(overrides), *overrides])
     spec = episode_spec(cfg)
     tuner = check_spec(spec.tuner)
     if tuner.kind != "dqn":
@@ -159,7 +171,12 @@ def prepare(overrides=(), name: str | None = None, note=None) -> TrainSetup:
         hashed["tuner"]["dqn"].pop(key)
     config_hash = checkpoint.config_hash({"spec": hashed, "expert": table})
     return TrainSetup(
-        spec, name, runs / name / "models" / tuner.name, config_hash, table, tuple(overrides),
+        spec,
+        name,
+        runs / name / "models" / tuner.name,
+        config_hash,
+        table,
+        tuple(overrides),
         study=str(cfg.paths.study),
     )
 
@@ -195,7 +212,11 @@ class LabelSet:
         return self.x[j], self.idx[j]
 
     def state_dict(self) -> dict:
-        return {"x": self.x[: self.size].copy(), "idx": self.idx[: self.size].copy(), "pos": self.pos}
+        return {
+            "x": self.x[: self.size].copy(),
+            "idx": self.idx[: self.size].copy(),
+            "pos": self.pos,
+        }
 
     def load_state_dict(self, state: dict) -> None:
         n = len(np.asarray(state["idx"]))
@@ -270,7 +291,10 @@ class Trainer:
         # The log first: a kill between the two files leaves rows the state
         # will drop on resume, never a state without its rows.
         self._flush_log()
-        state = {"agent": self.agent.state_dict(include_buffer=True), "labels": self.labels.state_dict()}
+        state = {
+            "agent": self.agent.state_dict(include_buffer=True),
+            "labels": self.labels.state_dict(),
+        }
         checkpoint.save(self.state_path, state, self.agent.metadata(space, obs, **meta))
         self.agent.save(self.model_path, space, obs, include_buffer=False, **meta)
 
@@ -298,7 +322,9 @@ class Trainer:
         spec = self.setup.spec
         meta = self._meta()
         path = snapshot_path(self.out, self.agent.rollouts)
-        self.agent.save(path, spec.tuner.space, spec.tuner.observation, include_buffer=False, **meta)
+        self.agent.save(
+            path, spec.tuner.space, spec.tuner.observation, include_buffer=False, **meta
+        )
         return path
 
     def _write_log(self, rows: list[dict]) -> None:
@@ -327,13 +353,17 @@ class Trainer:
         if warm:
             self.labels.extend(t["obs"], out["labels"])
             for j in range(n):
-                agent.store(t["obs"][j], t["actions"][j], t["rewards"][j], t["next_obs"][j], t["dones"][j])
+                agent.store(
+                    t["obs"][j], t["actions"][j], t["rewards"][j], t["next_obs"][j], t["dones"][j]
+                )
                 if agent.env_steps % cfg.train_every == 0:
                     x, idx = self.labels.sample(agent.buffer.rng, cfg.batch_size)
                     losses.append(agent.imitation_update(x, idx)["losses/imitation"])
             return losses
         for j in range(n):
-            m = agent.observe(t["obs"][j], t["actions"][j], t["rewards"][j], t["next_obs"][j], t["dones"][j])
+            m = agent.observe(
+                t["obs"][j], t["actions"][j], t["rewards"][j], t["next_obs"][j], t["dones"][j]
+            )
             if m is not None:
                 losses.append(m["losses/td_loss"])
         return losses
@@ -355,8 +385,6 @@ class Trainer:
         self._writer.writerow(row)
         self._log.flush()  # readable while training runs
         return row
-
-
 
 
 def snapshot_path(out_dir: Path, rollouts: int) -> Path:
@@ -449,7 +477,8 @@ def train(
                     policy = agent.policy_state()
                 ep_seed, ex_seed = rollout_seeds(spec.seed, nxt)
                 warm = nxt < warm_n
-                job = ({**base, "seed": ep_seed}, policy, agent.epsilon(nxt), ex_seed,
+                episode = rollout_world({**base, "seed": ep_seed}, nxt, cfg.world_indices)
+                job = (episode, policy, agent.epsilon(nxt), ex_seed,
                        setup.expert_table if warm else None, warm)  # fmt: skip
                 pending[nxt] = pool.submit(rollout, *job) if pool is not None else rollout(*job)
                 nxt += 1
@@ -520,7 +549,9 @@ def _read_log(path: Path) -> list[dict]:
     return rows
 
 
-def train_with_progress(setup: TrainSetup, *, force: bool = False, quiet: bool = False) -> TrainSummary:
+def train_with_progress(
+    setup: TrainSetup, *, force: bool = False, quiet: bool = False
+) -> TrainSummary:
     """`train` with a progress bar on stderr (rollouts done, SR over the window, epsilon)."""
     from navtuner_cli.progress import progress_bar
 

@@ -29,13 +29,17 @@ from pathlib import Path
 
 from navtuner_cli import atomic
 from navtuner_cli.errors import NavTunerError
-from navtuner_cli.pipelines.dqn_training import TRAIN_WORLD, TrainSetup, snapshots
+from navtuner_cli.learn.training_world import eval_worlds, train_world
+from navtuner_cli.pipelines.dqn_training import TrainSetup, snapshots
 from navtuner_cli.runfolder import EVAL_COLUMNS, EVAL_LOG  # noqa: F401 - re-exported
 from navtuner_cli.runfolder import EVAL_REFERENCE_COLUMNS as REFERENCE_COLUMNS
 from navtuner_cli.runfolder import EVAL_REFERENCE_FILE as REFERENCE_FILE
 from navtuner_cli.runfolder import GREEDY_CURVE_FILE as CURVE_FILE
 
-REFERENCE_AXES = {"tuner.params.max_depth": [1.5, 3.0], "tuner.params.planner_frequency": [0.5, 1.0]}
+REFERENCE_AXES = {
+    "tuner.params.max_depth": [1.5, 3.0],
+    "tuner.params.planner_frequency": [0.5, 1.0],
+}
 
 
 @dataclass
@@ -49,16 +53,23 @@ class GreedyEval:
 
 
 def _episode_overrides(setup: TrainSetup) -> list[str]:
+    from navtuner_cli.experiment.cells import format_value
+
     d = setup.spec.tuner.dqn
-    return [
-        *TRAIN_WORLD,
+    ovs = [
+        *train_world(setup.overrides),
         *setup.overrides,
         f"episode.timeout={float(d.episode_timeout)}",
         f"episode.no_progress_timeout={float(d.no_progress_timeout)}",
-        f"sweep.seeds={int(d.eval_episodes)}",
         f"sweep.seed_start={int(d.eval_seed_start)}",
         f"seed={int(setup.spec.seed)}",
     ]
+    if d.world_indices:  # one episode in each of eval_episodes training worlds
+        worlds = eval_worlds(d.world_indices, int(d.eval_episodes))
+        ovs += ["sweep.seeds=1", "sweep.axes=" + format_value({"world.index": worlds})]
+    else:
+        ovs.append(f"sweep.seeds={int(d.eval_episodes)}")
+    return ovs
 
 
 def _reference_overrides(setup: TrainSetup) -> list[str]:

@@ -71,6 +71,7 @@ def static_settings(cfg) -> dict:
         seeds = list(range(c["seed_start"], c["seed_start"] + seeds))
     worlds = list(c["worlds"])
     levels = list(c["levels"])
+    axes = dict(c.get("axes") or {})
     startup = c.get("startup")
     timeout = c["timeout"]
     try:
@@ -91,6 +92,7 @@ def static_settings(cfg) -> dict:
         "seeds": [int(s) for s in seeds],
         "per": c["per"],
         "cells": cells,
+        "axes": axes,
         "sampler_seed": int(c["sampler_seed"]),
         "startup": int(startup) if startup is not None else min(10, max(2, c["trials"] // 3)),
         "timeout": None if timeout is None else float(timeout),
@@ -106,8 +108,12 @@ _OWNED_MESSAGE = (
 
 def most_episodes(s: dict, fractions) -> int:
     """The most episodes one study of settings `s` runs over `fractions`: every trial on
-    every seed at every level (a setting drawn twice, or already recorded, costs nothing)."""
-    return int(s["trials"]) * len(s["seeds"]) * len(fractions)
+    every seed at every level and value of static.axes (a setting drawn twice, or already
+    recorded, costs nothing)."""
+    n = int(s["trials"]) * len(s["seeds"]) * len(fractions)
+    for values in (s.get("axes") or {}).values():
+        n *= len(values) if isinstance(values, list | tuple) else 1
+    return n
 
 
 def study_name(world: str, fractions: list[float], per: str) -> str:
@@ -123,7 +129,7 @@ def study_overrides(overrides: Sequence[str], s: dict, world: str, fractions: li
         f"world={world}",
         "tuner=fixed",
         f"sweep.name={study_name(world, fractions, s['per'])}",
-        "sweep.axes=" + format_value({"obstacles.fraction": fractions}),
+        "sweep.axes=" + format_value({"obstacles.fraction": fractions, **s.get("axes", {})}),
         "sweep.seeds=" + format_value(s["seeds"]),
         f"sweep.episode_fn={format_value(s['episode_fn'])}",
     ]
@@ -192,7 +198,10 @@ def _stored_identity(study: Study) -> dict | None:
         st = optuna.load_study(study_name=study.name, storage=study.storage)
     except Exception as exc:  # a damaged storage file
         raise NavTunerError(f"unreadable optuna storage {path}: {first_line(exc)}") from None
-    return {k: st.user_attrs.get(k) for k in _IDENTITY}
+    stored = {k: st.user_attrs.get(k) for k in _IDENTITY}
+    if "axes" in st.user_attrs:
+        stored["axes"] = st.user_attrs["axes"]
+    return stored
 
 
 def plan_static(
@@ -223,11 +232,11 @@ def plan_static(
             retry_errors=retry_errors,
             connect=False,
         )
-        extra = sorted(set(axes_of(plan.cfg)) - {"obstacles.fraction"})
+        extra = sorted(set(axes_of(plan.cfg)) - {"obstacles.fraction", *s["axes"]})
         if extra:
             raise NavTunerError(
-                f"the config adds sweep axes {extra} (an experiment preset?); "
-                "a static search varies only the trial's parameters"
+                f"the config adds sweep axes {extra} (an experiment preset?); a static "
+                "search varies only the trial's parameters (problems: static.axes)"
             )
         identity = {
             "config_hash": plan.config_hash,
@@ -237,11 +246,13 @@ def plan_static(
             "fractions": fractions,
             "seeds": s["seeds"],
         }
+        if s["axes"]:  # recorded only when given: a search without extra axes reads as before
+            identity["axes"] = s["axes"]
         study = Study(name, world, fractions, plan, identity)
         stored = _stored_identity(study)
         if stored is not None and stored != identity:
             if not force:
-                diff = [k for k in _IDENTITY if stored.get(k) != identity[k]]
+                diff = [k for k in (*_IDENTITY, "axes") if stored.get(k) != identity.get(k)]
                 raise NavTunerError(
                     f"static study {name!r} in {study.run_dir} was run with other settings "
                     f"({', '.join(diff)}): use another static.name or --force"

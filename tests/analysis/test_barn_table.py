@@ -112,3 +112,80 @@ def test_the_protocol_expands_to_500_distinct_episodes():
     assert all(
         c.spec.episode.timeout == 100.0 and c.spec.planner.goal_tolerance == 1.0 for c in cells
     )
+
+
+def _paired_runs(tmp_path, robot=None):
+    """Worlds 0 and 6, seeds 400000-400003, tuners fixed (DV), mode (fixed kind), dqn:
+    DV fails world 0's seeds 0 and 1, mode fails world 6's seed 3, dqn wins everything;
+    scores 0.2 (DV), 0.3 (mode), 0.25 (dqn) per success."""
+    from navtuner_cli.spec import RobotSpec
+
+    episodes = []
+    for tuner, kind, score in (
+        ("fixed", "fixed", 0.2),
+        ("mode", "fixed", 0.3),
+        ("dqn", "dqn", 0.25),
+    ):
+        for index in (0, 6):
+            for k in range(4):
+                fail = (tuner == "fixed" and index == 0 and k < 2) or (
+                    tuner == "mode" and index == 6 and k == 3
+                )
+                spec, result = make_episode(tuner=tuner, kind=kind, seed=400000 + k, max_obstacles=0,
+                                            outcome="collision" if fail else "success")  # fmt: skip
+                spec = dataclasses.replace(
+                    spec, world=WorldSpec(name="barn", index=index, max_obstacles=0)
+                )
+                if robot is not None:
+                    spec = dataclasses.replace(spec, robot=RobotSpec(radius=robot))
+                result.world, result.barn_score, result.barn_time = (
+                    "barn",
+                    0.0 if fail else score,
+                    20.0,
+                )
+                episodes.append(({"world.index": index}, spec, result))
+    return write_run(tmp_path / f"barn_{robot}", episodes)
+
+
+def test_barn_pairs_are_per_world_and_seed_and_per_robot(tmp_path):
+    from analysis import barn as B
+    from analysis import paired
+
+    df = analysis.load([_paired_runs(tmp_path), _paired_runs(tmp_path, robot=0.33)])
+    assert set(B.robot_label(df)) == {
+        "Turtlebot 2, depth camera 60 deg",
+        "radius 0.33 m, field of view 60 deg",
+    }
+    t = B.barn_paired(df, "fixed").set_index(["robot", "tuner"])
+    row = t.loc[("Turtlebot 2, depth camera 60 deg", "dqn")]
+    # 8 runs: the same seeds on two worlds are two problems each
+    assert (row["runs"], row["tuner_only"], row["reference_only"]) == (8, 2, 0)
+    assert row["diff"] == pytest.approx(0.25) and row["sr_reference"] == pytest.approx(0.75)
+    # per world: dqn 0.25 on both, DV 0.1 on world 0 and 0.2 on world 6
+    assert row["worlds"] == 2 and row["score_diff"] == pytest.approx((0.15 + 0.05) / 2)
+    assert (row["worlds_better"], row["worlds_worse"]) == (2, 0)
+    # the best fixed setting by mean score: mode (0.3 * 7 / 8) over DV (0.2 * 6 / 8)
+    best = B.barn_paired(df, None)
+    assert set(best["reference"]) == {"mode"}
+    dqn = best.set_index(["robot", "tuner"]).loc[("Turtlebot 2, depth camera 60 deg", "dqn")]
+    assert (dqn["tuner_only"], dqn["reference_only"]) == (1, 0)
+    # the generic paired tables tell BARN's problems apart by world too
+    d = paired.problem_rows(analysis.metrics.add_scene(df[df["robot_radius"] < 0.2]))
+    assert len(paired.outcomes(d[d["tuner"] == "fixed"])) == 8
+
+
+def test_the_report_has_a_barn_section(tmp_path):
+    from analysis import report
+
+    run = _paired_runs(tmp_path)
+    rep = report.build([run], tmp_path / "rep")
+    ids = [i.id for i in rep.items]
+    assert "barn" in ids and "barn_difficulty" in ids
+    # synthetic runs hold no driven paths: one note, no empty figure
+    assert "barn_paths" not in ids
+    assert any(
+        n.startswith("BARN paths: not drawn (the ledgers hold no driven paths") for n in rep.notes
+    )
+    text = (tmp_path / "rep" / "barn_table.md").read_text()
+    assert "DWA baseline (BARN Challenge README)" in text and "| mode |" in text
+    assert (tmp_path / "rep" / "barn_paired_vs_dv.csv").is_file()

@@ -119,6 +119,24 @@ def test_per_world_pools_levels_and_the_7d_space(runs):
     assert set(entry["params"]) == set(P.NAMES)
 
 
+def test_static_axes_run_every_trial_on_every_value_and_name_the_problems(runs):
+    from navtuner_cli.config import compose
+    from navtuner_cli.pipelines.static_search import most_episodes, static_settings
+
+    ovs = _base(runs, trials=2, batch=2, seeds=2)
+    report = run_static([*ovs, "static.axes={world.start_jitter: [0.0, 0.01, 0.02]}"], quiet=True)
+    (entry,) = static_best.read(runs / "static" / "static_best.json")["entries"]
+    assert entry["objective"]["episodes"] == 6  # 2 seeds x 3 axis values, per trial
+    with Ledger(runs / "static" / "maze_f1", create=False) as led:
+        jitters = {rec["spec"]["world"]["start_jitter"] for rec in led.records()}
+    assert jitters == {0.0, 0.01, 0.02} and report.ran <= 2 * 6
+    s = static_settings(compose(["static.axes={world.index: [1, 2, 3, 4]}", "static.seeds=5"]))
+    assert most_episodes(s, [1.0]) == s["trials"] * 5 * 4
+    # another set of problems under the same name is another study
+    with pytest.raises(Exception, match="axes"):
+        run_static([*ovs, "static.axes={world.start_jitter: [0.0, 0.03]}"], quiet=True)
+
+
 def test_episode_errors_fail_their_trials(runs):
     report = run_static(_base(runs, fn="failing_landscape", trials=2, batch=2), quiet=True)
     assert report.errors > 0

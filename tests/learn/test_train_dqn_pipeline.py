@@ -92,3 +92,39 @@ def test_a_sweep_after_training_gets_a_working_joblib_pool(straight):
     from joblib import Parallel, delayed
 
     assert Parallel(n_jobs=2, backend="loky")(delayed(abs)(-i) for i in range(4)) == [0, 1, 2, 3]
+
+
+def test_a_training_in_barn_cycles_through_its_worlds(tmp_path, monkeypatch):
+    from navtuner_cli.learn import rollout as actor
+    from navtuner_cli.learn import training_world as W
+    from navtuner_cli.pipelines.greedy_evaluation import _episode_overrides
+
+    assert W.train_world(["tuner=dqn_7d"]) == W.TRAIN_WORLD
+    assert W.train_world(["world=barn"]) == ()
+    base = {"seed": 1, "world": {"name": "barn", "index": 0}}
+    assert [W.rollout_world(base, i, [4, 9, 11])["world"]["index"] for i in range(5)] == [
+        4,
+        9,
+        11,
+        4,
+        9,
+    ]
+    assert W.rollout_world(base, 3, []) is base and base["world"]["index"] == 0
+    assert W.eval_worlds(range(1, 11), 5) == [1, 3, 5, 7, 9]
+    assert W.eval_worlds([2, 3], 5) == [2, 3]
+
+    ovs = ["world=barn", "tuner.dqn.world_indices=[1,2,3]", "tuner.dqn.eval_episodes=2"]
+    setup = prepare([*TINY2, *ovs, "tuner.dqn.actors=1", "tuner.dqn.rollouts=3",
+                     f"paths.runs_dir={tmp_path}"], name="barn")  # fmt: skip
+    assert setup.spec.world.name == "barn"
+    assert "sweep.axes={world.index:[1,2]}" in _episode_overrides(setup)
+    worlds = []
+    real = actor.rollout
+
+    def spy(spec, *args):
+        worlds.append(spec["world"]["index"])
+        return real(spec, *args)
+
+    monkeypatch.setattr(actor, "rollout", spy)  # one actor: rollouts run in this process
+    train(setup, plot=False)
+    assert worlds == [1, 2, 3]
