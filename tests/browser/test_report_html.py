@@ -28,6 +28,12 @@ PROBE = """<script>window.addEventListener('load', () => {
 });</script>"""
 
 
+def _probe(dom: str) -> tuple[int, int, int, int]:
+    m = re.search(r"<title>images (\d+)/(\d+); tables (\d+); overflow (-?\d+)</title>", dom)
+    assert m, dom[:500]
+    return tuple(map(int, m.groups()))
+
+
 def chromium(args: list[str], tmp: Path) -> str:
     out = subprocess.run([CHROMIUM, *FLAGS, f"--user-data-dir={tmp / 'profile'}", *args],
                          capture_output=True, text=True, timeout=120)  # fmt: skip
@@ -58,9 +64,7 @@ def test_index_html_renders_with_its_images_and_tables(built):
     probe.write_text((rep.out / "index.html").read_text().replace("</body>", PROBE + "</body>"))
     dom = chromium(["--window-size=1200,900", "--virtual-time-budget=5000", "--dump-dom",
                     probe.as_uri()], root)  # fmt: skip
-    m = re.search(r"<title>images (\d+)/(\d+); tables (\d+); overflow (-?\d+)</title>", dom)
-    assert m, dom[:500]
-    ok, n_img, n_tables, overflow = map(int, m.groups())
+    ok, n_img, n_tables, overflow = _probe(dom)
     figures = [i for i in rep.items if i.figure]
     assert n_img == len(figures) > 0 and ok == n_img  # every figure loaded
     assert n_tables >= sum(len(i.tables) for i in rep.items)
@@ -68,3 +72,10 @@ def test_index_html_renders_with_its_images_and_tables(built):
     shot = root / "index.png"
     chromium(["--window-size=1200,2400", f"--screenshot={shot}", (rep.out / "index.html").as_uri()], root)
     assert shot.is_file() and shot.stat().st_size > 20000  # a page, not a blank
+    # The overflow probe can fail: the same page with one element wider than the
+    # window reads as wider than the window.
+    wide = rep.out / "probe_wide.html"
+    wide.write_text(probe.read_text().replace("</body>", '<div style="width:3000px">wide</div></body>'))
+    dom = chromium(["--window-size=1200,900", "--virtual-time-budget=5000", "--dump-dom",
+                    wide.as_uri()], root)  # fmt: skip
+    assert _probe(dom)[3] > 1000
