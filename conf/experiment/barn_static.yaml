@@ -13,7 +13,7 @@ sweep:
 static:
   name: barn_static
   worlds: [barn]
-  levels: [1.0]
+  levels: [1.0]  # BARN has no random obstacles: every level is the same world, any one serves
   seeds: 1
   seed_start: 410000
   trials: 40

@@ -38,7 +38,7 @@ def dqn(
         ),
     ] = True,
 ) -> None:
-    """Train a DQN tuner in the training maze; resumes from the last checkpoint if killed."""
+    """Train a DQN tuner in the training maze (BARN: world=barn tuner=dqn_7d_barn); resumes if killed."""
     from navtuner_cli.commands import resumable, tuner_note
     from navtuner_cli.pipelines.dqn_training import prepare, train_with_progress
 

@@ -50,8 +50,14 @@ def condition_text(entry: dict) -> str:
 
 
 def matches(entry: dict, spec) -> bool:
-    """Whether `entry` is the setting for the episode `spec` (an EpisodeSpec)."""
-    if spec.world.name != entry["world"] or spec.obstacles.placement != entry["placement"]:
+    """Whether `entry` is the setting for the episode `spec` (an EpisodeSpec). A world
+    with no random obstacles (max_obstacles 0: BARN's cylinders are the world's own) is
+    the same at every level and spacing, so there the world alone decides."""
+    if spec.world.name != entry["world"]:
+        return False
+    if int(getattr(spec.world, "max_obstacles", 0) or 0) == 0:
+        return True
+    if spec.obstacles.placement != entry["placement"]:
         return False
     if entry["placement"] == "uniform" and abs(float(spec.obstacles.rho) - entry["rho"]) > _TOL:
         return False

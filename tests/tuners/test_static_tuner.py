@@ -63,6 +63,16 @@ def _spec(world="maze", placement="uniform", rho=0.75, fraction=1.0, count=None,
     )
 
 
+def test_a_world_without_random_obstacles_is_one_condition_at_every_level():
+    # BARN: the search ran at level 100 %, the test protocol at 0 %; the same worlds
+    entry = _entry("barn", "uniform", {"max_depth": 2.5}, fractions=(1.0,))
+    barn = EpisodeSpec(world=WorldSpec(name="barn", index=6, max_obstacles=0),
+                       obstacles=ObstacleSpec(fraction=0.0))  # fmt: skip
+    assert static_best.matches(entry, barn)
+    assert not static_best.matches(entry, _spec("maze", fraction=1.0, rho=1.0))
+    assert not static_best.matches(_entry("maze", "uniform", {}, fractions=(1.0,)), _spec(fraction=0.0, rho=1.0))
+
+
 def _tuner(path):
     return StaticTuner(TunerSpec(name="static", kind="static", best_values=str(path)))
 
