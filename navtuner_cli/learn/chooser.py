@@ -30,9 +30,8 @@ import torch
 from torch import nn
 
 from navtuner_cli.errors import NavTunerError
+from navtuner_cli.policy.chooser import KIND, Chooser, choose  # noqa: F401 - re-exported
 from navtuner_cli.policy.networks import SupervisedNet, build_net, net_config, seeded
-
-KIND = "chooser"
 
 
 @dataclass
@@ -57,15 +56,6 @@ def split(n: int, val_fraction: float, seed: int) -> tuple[np.ndarray, np.ndarra
     return np.sort(order[n_val:]), np.sort(order[:n_val])
 
 
-def choose(probs: np.ndarray, margin: float = 0.0) -> np.ndarray:
-    """Member per row of estimated success probabilities (n, K): the argmax, member
-    0 unless another's estimate is more than `margin` above member 0's."""
-    probs = np.atleast_2d(np.asarray(probs, dtype=float))
-    best = probs.argmax(axis=1)
-    keep = probs[np.arange(len(probs)), best] <= probs[:, 0] + margin
-    return np.where(keep, 0, best)
-
-
 def outcome_of(choices: np.ndarray, y: np.ndarray) -> dict:
     """Success rates on problems with outcomes `y` (n, K) when `choices` are held:
     the chosen members', member 0's, the hindsight best-of-K, and how often each
@@ -79,35 +69,6 @@ def outcome_of(choices: np.ndarray, y: np.ndarray) -> dict:
         "sr_best_of_k": float(y.any(axis=1).mean()),
         "chosen_share": [float((choices == j).mean()) for j in range(y.shape[1])],
     }
-
-
-class Chooser:
-    """A trained success model over K members and its decision rule."""
-
-    def __init__(self, net: SupervisedNet, net_cfg: dict, margin: float = 0.0):
-        self.net, self.net_cfg, self.margin = net, net_cfg, float(margin)
-        self.net.eval()
-
-    @property
-    def k(self) -> int:
-        return int(self.net_cfg["heads"][0])
-
-    def probs(self, x: np.ndarray) -> np.ndarray:
-        x = np.atleast_2d(np.asarray(x, dtype=np.float32))
-        with torch.no_grad():
-            return torch.sigmoid(self.net(torch.from_numpy(x))[0]).numpy()
-
-    def choose(self, x: np.ndarray) -> np.ndarray:
-        return choose(self.probs(x), self.margin)
-
-    def state(self) -> dict:
-        return {"net": self.net.state_dict()}
-
-    @classmethod
-    def from_state(cls, state: dict, net_cfg: dict, margin: float) -> Chooser:
-        net = build_net(SupervisedNet, net_cfg)
-        net.load_state_dict(state["net"])
-        return cls(net, net_cfg, margin)
 
 
 def _loss(net, x, y) -> float:

@@ -1,7 +1,7 @@
 """The per-episode chooser tuner: one library member, picked from the first observation.
 
 It reads a trained chooser (`tuner.model=PATH`, or the newest
-runs/**/models/<tuner.name>/model.pt; navtuner_cli.learn.chooser), whose
+runs/**/models/<tuner.name>/model.pt; navtuner_cli.policy.chooser), whose
 checkpoint holds the library it was trained on. `reset` applies member 0 (the
 library's best single setting); the first `act` (t = one tuner period, 2 s)
 picks the member from the egocircle it sees and every later call holds it; the
@@ -27,7 +27,7 @@ from navtuner_cli.tuners.lookup import model_path
 
 def load(path, arch: str | None = None):
     """(Chooser, library table, meta) of a chooser checkpoint."""
-    from navtuner_cli.learn.chooser import KIND, Chooser
+    from navtuner_cli.policy.chooser import KIND, Chooser
 
     expect = {"kind": KIND} if arch is None else {"kind": KIND, "arch": arch}
     state, meta = checkpoint.load(path, expect)

@@ -27,7 +27,7 @@ def _complete(monkeypatch, capsys, line: str, shell: str = "zsh") -> str:
 )  # fmt: skip
 def test_every_override_argument_completes_keys_and_presets(monkeypatch, capsys, command):
     out = _complete(monkeypatch, capsys, f"navtuner {command} tuner=dqn_7", "bash")
-    assert out.split() == ["tuner=dqn_7d", "tuner=dqn_7d_s1", "tuner=dqn_7d_s2"]
+    assert out.split() == ["tuner=dqn_7d", "tuner=dqn_7d_barn", "tuner=dqn_7d_s1", "tuner=dqn_7d_s2"]
     out = _complete(monkeypatch, capsys, f"navtuner {command} seed=1 tuner.dqn.ro", "bash")
     assert out.split() == ["tuner.dqn.rollouts="]
 
@@ -35,7 +35,7 @@ def test_every_override_argument_completes_keys_and_presets(monkeypatch, capsys,
 def test_bash_completes_the_value_of_a_word_it_split_at_the_equals_sign(monkeypatch, capsys):
     # bash breaks `tuner=dqn_7` into `tuner`, `=`, `dqn_7` and replaces only the last
     out = _complete(monkeypatch, capsys, "navtuner run world=maze tuner = dqn_7", "bash")
-    assert out.split() == ["dqn_7d", "dqn_7d_s1", "dqn_7d_s2"]
+    assert out.split() == ["dqn_7d", "dqn_7d_barn", "dqn_7d_s1", "dqn_7d_s2"]
 
 
 def test_zsh_completion_carries_each_candidates_help(monkeypatch, capsys):

@@ -24,7 +24,7 @@ def test_show_prints_the_composed_config(capsys):
 @pytest.mark.parametrize(
     ("argv", "message"),
     [
-        (["show", "tuner=dqn_8d"], "Could not find 'tuner/dqn_8d'; choose one of: classifier"),
+        (["show", "tuner=dqn_8d"], "Could not find 'tuner/dqn_8d'; choose one of: chooser, chooser_s1"),
         (["show", "obstacles.fraction=2"], "obstacles.fraction must be in [0, 1], got 2.0"),
         (["show", "nosuchkey=1"], "nosuchkey"),
         (["show", "--key", "tuner.dqx"], "unknown config key 'tuner.dqx'; did you mean tuner.dqn?"),
