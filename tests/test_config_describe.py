@@ -65,18 +65,14 @@ def test_groups_are_the_folders_the_root_config_selects_from():
     groups = config_groups()
     assert {g.name for g in groups} == folders
     for g in groups:
-        assert [p.name for p in g.presets] == sorted(
-            f.stem for f in (conf_dir() / g.name).glob("*.yaml")
-        )
+        assert [p.name for p in g.presets] == sorted(f.stem for f in (conf_dir() / g.name).glob("*.yaml"))
         assert g.default is None or g.default in [p.name for p in g.presets]
     by_name = {g.name: g for g in groups}
     assert by_name["tuner"].default == "fixed" and by_name["experiment"].default is None
 
 
 def test_every_preset_has_a_one_line_description():
-    missing = [
-        f"{g.name}/{p.name}" for g in config_groups() for p in g.presets if not p.description
-    ]
+    missing = [f"{g.name}/{p.name}" for g in config_groups() for p in g.presets if not p.description]
     assert missing == []
     dqn_7d = next(p for p in config_group("tuner").presets if p.name == "dqn_7d")
     first = (conf_dir() / "tuner" / "dqn_7d.yaml").read_text().splitlines()[0]
@@ -106,11 +102,7 @@ def test_an_unknown_group_names_the_nearest():
 
 def test_key_docs_give_the_rule_and_the_composed_value():
     (doc,) = key_docs("tuner.dqn.rollouts")
-    assert (doc.key, doc.rule, doc.value) == (
-        "tuner.dqn.rollouts",
-        rules()["tuner.dqn.rollouts"],
-        1000,
-    )
+    assert (doc.key, doc.rule, doc.value) == ("tuner.dqn.rollouts", rules()["tuner.dqn.rollouts"], 1000)
     (doc,) = key_docs("tuner.dqn.rollouts", ["tuner=dqn_7d"])
     assert doc.value == compose(["tuner=dqn_7d"]).tuner.dqn.rollouts == 4000
 
@@ -155,9 +147,7 @@ def test_config_yaml_is_the_composed_config_whole_or_one_key():
     }
     grid = yaml.safe_load(config_yaml(["experiment=smoke"], "sweep.axes"))["sweep.axes"]
     assert grid == dict(compose(["experiment=smoke"]).sweep.axes)
-    with pytest.raises(
-        NavTunerError, match="unknown config key 'tuner.dqx'; did you mean tuner.dqn"
-    ):
+    with pytest.raises(NavTunerError, match="unknown config key 'tuner.dqx'; did you mean tuner.dqn"):
         config_yaml([], "tuner.dqx")
 
 
@@ -181,21 +171,13 @@ def test_completion_offers_groups_and_sections_one_level_at_a_time():
 
 def test_completion_after_the_equals_sign_offers_presets_and_choices():
     offered = dict(override_completions("tuner=dqn_7"))
-    assert list(offered) == [
-        "tuner=dqn_7d",
-        "tuner=dqn_7d_barn",
-        "tuner=dqn_7d_s1",
-        "tuner=dqn_7d_s2",
-    ]
+    assert list(offered) == ["tuner=dqn_7d", "tuner=dqn_7d_barn", "tuner=dqn_7d_s1", "tuner=dqn_7d_s2"]
     assert offered["tuner=dqn_7d"] == first_comment(conf_dir() / "tuner" / "dqn_7d.yaml")
     assert _values(override_completions("tuner.dqn.eps_schedule=")) == [
         "tuner.dqn.eps_schedule=linear", "tuner.dqn.eps_schedule=exponential",
     ]  # fmt: skip
     assert _values(override_completions("episode.record_trace=t")) == ["episode.record_trace=true"]
-    assert _values(override_completions("obstacles.rho=1.")) == [
-        "obstacles.rho=1.25",
-        "obstacles.rho=1.5",
-    ]
+    assert _values(override_completions("obstacles.rho=1.")) == ["obstacles.rho=1.25", "obstacles.rho=1.5"]
     assert override_completions("episode.timeout=") == []  # a number: nothing to offer
     assert override_completions("nosuch=") == []
 
@@ -212,9 +194,7 @@ def test_every_completion_continues_what_was_typed():
 
 
 def test_key_completion_offers_keys_without_the_equals_sign():
-    assert key_completions("tuner.dqn.ro") == [
-        ("tuner.dqn.rollouts", rules()["tuner.dqn.rollouts"].doc)
-    ]
+    assert key_completions("tuner.dqn.ro") == [("tuner.dqn.rollouts", rules()["tuner.dqn.rollouts"].doc)]
     assert ("tuner.dqn.", "section") in key_completions("tuner.d")
     top = [k for k, _ in key_completions("")]
     assert "seed" in top and "tuner." in top and all("=" not in k for k in top)
