@@ -103,8 +103,8 @@ def robot_label(df: pd.DataFrame) -> pd.Series:
 
 
 def runs_table(df: pd.DataFrame) -> pd.DataFrame:
-    """Finished BARN runs with `robot`, `success` and the tuner's display name; one row
-    per (robot, tuner, world, seed), the first when loaded twice."""
+    """Finished BARN runs with `robot` (`robot_label`) and `success`; one row per
+    (robot, tuner, world, seed), the first when loaded twice."""
     d = _barn_runs(df)
     d = d.assign(robot=robot_label(d), success=(d["outcome"] == "success"))
     d["world_index"] = pd.to_numeric(d["world_index"], errors="coerce").fillna(0).astype(int)
