@@ -21,11 +21,15 @@ def cluster(tmp_path):
     sched_file = tmp_path / "scheduler.json"
     procs = []
 
+    # One task at a time per single-threaded worker (no task queued behind a running
+    # one): a killed worker then loses only the episode it was running.
+    env = {**worker_env(), "DASK_DISTRIBUTED__SCHEDULER__WORKER_SATURATION": "1.0"}
+
     def start(*args):
         procs.append(
             subprocess.Popen(
                 [DASK, *args],
-                env=worker_env(),
+                env=env,
                 cwd=tmp_path,
                 stdout=subprocess.DEVNULL,
                 stderr=subprocess.DEVNULL,
