@@ -67,8 +67,9 @@ STANDARD_COLUMNS = (
     "swept",
     *RESULT_COLUMNS,
     *DIFFICULTY_COLUMNS,
-    # A chooser's library member held after its first decision (its name; None for
-    # every other tuner): result.extra.tuner, `ChooserTuner.record`.
+    # The library member a tuner held (its name; None for every other tuner): a
+    # chooser's after its first decision (`ChooserTuner.record`), a DQN over library
+    # members the one it held for most decisions (`DQNTuner.record`): result.extra.tuner.
     "member",
     "error",
     "finished_at",
@@ -208,7 +209,7 @@ def episode_row(record: dict, run: str) -> dict:
     difficulty = result.get("difficulty") or {}
     for name, col in zip(DIFFICULTY_METRICS, DIFFICULTY_COLUMNS, strict=True):
         row[col] = difficulty.get(name)
-    row["member"] = ((result.get("extra") or {}).get("tuner") or {}).get("member")
+    row["member"] = _member((result.get("extra") or {}).get("tuner") or {})
     if record["status"] == "error" and not row["outcome"]:
         row["outcome"] = "error"
     return row
@@ -222,6 +223,16 @@ _FAST_QUERY = (
     "SELECT key, status, axes, spec, json_remove(result, '$.path', '$.param_trace', '$.extra.samples'),"
     " error, finished_at, host FROM episodes ORDER BY finished_at, key"
 )
+
+
+def _member(said: dict):
+    """The library member of an episode's tuner record (see the `member` column)."""
+    if said.get("member") is not None:
+        return said["member"]
+    counts = said.get("members") or {}
+    if not counts or max(counts.values()) <= 0:
+        return None
+    return max(counts, key=lambda name: counts[name])  # the first of a tie: library order
 
 
 def _fast_records(path: Path) -> list[dict]:

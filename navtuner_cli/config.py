@@ -613,14 +613,19 @@ def _planner_rules() -> dict[str, Rule]:
 def _tuner_rules() -> dict[str, Rule]:
     """Rules of the tuner, its supervised fitting and its DQN training."""
     from navtuner_cli import params as P
-    from navtuner_cli.vocab import ARCHS, INITS, OBSERVATIONS, TUNER_KINDS
+    from navtuner_cli.vocab import ARCHS, INITS, LIBRARY_SPACE, OBSERVATIONS, TUNER_KINDS
 
     return {
         "tuner.name": NAME.about("preset name, recorded in results and naming its models"),
         "tuner.kind": OneOf(*TUNER_KINDS).about("how the tuner picks the parameters"),
         "tuner.arch": OneOf(*ARCHS).about("network trunk of a supervised or DQN tuner"),
-        "tuner.space": OneOf(*P.SPACES).about(
-            "parameters tuned: 2d (d_LA, f_GP) or 7d (all seven)"
+        "tuner.space": OneOf(*P.SPACES, LIBRARY_SPACE).about(
+            "parameters tuned: 2d (d_LA, f_GP), 7d (all seven), or library (dqn: one "
+            "action per member of tuner.library)"
+        ),
+        "tuner.library": TEXT.about(
+            "dqn with space library: the library.json (navtuner library build) whose "
+            "members it picks among; a trained model keeps its own copy"
         ),
         "tuner.init": OneOf(*INITS).about("dqn: from scratch, or warm (best-value cloning first)"),
         "tuner.model": TEXT.about("path of a trained model; empty: the newest of this name"),

@@ -189,7 +189,7 @@ class TunerSpec:
     name: str = "fixed"  # preset name, recorded in results
     kind: str = "fixed"  # fixed | oracle | static | classifier | regressor | dqn | chooser
     arch: str = "mlp"  # linear | mlp | cnn (supervised and dqn trunks)
-    space: str = "2d"  # 2d | 7d
+    space: str = "2d"  # 2d | 7d | library (dqn: library members)
     init: str = "scratch"  # scratch | warm (dqn)
     model: str = ""  # path of a trained model; empty: latest of this name under runs/
     best_values: str = ""  # path of best_values.json (oracle) or static_best.json (static)
@@ -198,6 +198,9 @@ class TunerSpec:
     hidden: list[int] = field(default_factory=lambda: [256, 128])  # mlp / cnn trunk widths
     supervised: SupervisedSpec = field(default_factory=SupervisedSpec)
     dqn: DQNSpec = field(default_factory=DQNSpec)
+    # space library: the library.json a dqn tuner's actions are the members of (its
+    # trained model keeps a copy). Added later: see ADDED_FIELDS.
+    library: str = ""
 
     def __post_init__(self) -> None:
         # `EpisodeSpec.from_dict` hands nested sections over as plain dicts.
@@ -271,6 +274,7 @@ ADDED_FIELDS: tuple[tuple[tuple[str, ...], str, Any], ...] = (
     (("tuner", "supervised"), "min_delta", 0.0),
     (("tuner", "dqn"), "train_seed", None),
     (("tuner", "dqn"), "world_indices", []),
+    (("tuner",), "library", ""),
     (("world",), "index", 0),
     (("world",), "start_jitter", 0.0),
     (("world",), "yaw_jitter", 0.0),

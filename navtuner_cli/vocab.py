@@ -27,3 +27,6 @@ SUPERVISED_PRESETS = tuple(f"{k}_{a}" for k, a in product(SUPERVISED_KINDS, ARCH
 
 # The scales of the whole study: `navtuner reproduce --scale`, conf/reproduce/<scale>.yaml.
 SCALES = ("smoke", "quick", "paper")
+
+# The tuner space whose actions are the members of a library (policy.actions.Members).
+LIBRARY_SPACE = "library"

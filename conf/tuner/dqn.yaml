@@ -1,5 +1,6 @@
 # Branching Double-DQN tuner; greedy at evaluation. Base group of the dqn_* presets.
-# space: 2d (d_LA, f_GP) | 7d; init: scratch | warm (best-value cloning first).
+# space: 2d (d_LA, f_GP) | 7d | library (members of tuner.library);
+# init: scratch | warm (best-value cloning first; for library: member 0).
 name: dqn
 kind: dqn
 arch: mlp
@@ -7,6 +8,7 @@ space: 2d
 init: scratch
 observation: egocircle  # egocircle | scan
 model: ""  # empty = the newest runs/**/models/<name>/model.pt
+library: ""  # space library: the library.json whose members are the actions
 hidden: [160, 128]  # the authors' trunk widths (REFERENCE section 4)
 dqn:
   # Learner settings chosen on the known-answer problems (benchmarks/bench_learner.py,

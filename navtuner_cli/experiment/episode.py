@@ -137,10 +137,12 @@ def simulate(
     finally:
         loop.close()
     run = loop.episode_run(ref_path, l_min, wall0, setup.difficulty)
-    # A tuner with something to say about its episode (a chooser: the member it held).
+    # A tuner with something to say about its episode (a chooser: the member it held;
+    # a DQN over library members: the decisions each member held).
     record = getattr(tuner, "record", None)
-    if callable(record):
-        run.result.extra["tuner"] = record()
+    said = record() if callable(record) else None
+    if said:
+        run.result.extra["tuner"] = said
     return run
 
 

@@ -41,12 +41,10 @@ import numpy as np
 import torch
 from torch import nn
 
-from navtuner_cli import params as P
 from navtuner_cli.errors import NavTunerError
-from navtuner_cli.policy import checkpoint
+from navtuner_cli.policy import actions, checkpoint
 from navtuner_cli.policy.networks import (
     BranchingQNet,
-    build_inputs,
     build_net,
     greedy_actions,
     model_meta,
@@ -210,7 +208,8 @@ def adam(parameters, lr: float) -> torch.optim.Adam:
 
 
 class DQNAgent:
-    """Learner side of branching Double-DQN for the parameters `names`."""
+    """Learner side of branching Double-DQN; `names` are the tuned parameters (one
+    branch of bins each) or a `policy.actions` codec (e.g. library members)."""
 
     def __init__(
         self,
@@ -224,11 +223,12 @@ class DQNAgent:
         budget: int = 0,
         budget_unit: str = "steps",
     ):
-        self.names = tuple(names)
-        for n in self.names:
-            P.BINS[n]  # noqa: B018 - unknown names fail here, before building nets
+        # what the branches' actions mean (bins of parameters, or library members);
+        # unknown parameter names fail here, before building nets
+        self.actions = actions.of(names)
+        self.names = self.actions.names
         self.cfg = cfg
-        branches = [len(P.BINS[n]) for n in self.names]
+        branches = list(self.actions.sizes)
         self.net_cfg = net_config(arch, n_obs, len(self.names), branches, hidden, circular)
         with seeded(seed):
             self.online = build_net(BranchingQNet, self.net_cfg)
@@ -266,7 +266,7 @@ class DQNAgent:
         return self.net_cfg["n_obs"] + self.net_cfg["n_par"]
 
     def features(self, obs, params_idx) -> np.ndarray:
-        return build_inputs(obs, params_idx, self.names)
+        return self.actions.inputs(obs, params_idx)
 
     def epsilon(self, at: int | None = None) -> float:
         """Exploration rate after `at` budget units (default: those used so far)."""
@@ -408,6 +408,8 @@ class DQNAgent:
             "weights": {
                 k: v.detach().cpu().numpy().copy() for k, v in self.online.state_dict().items()
             },
+            "names": list(self.names),
+            **self.actions.extra_meta(),
         }
 
     def state_dict(self, include_buffer: bool = True) -> dict:
@@ -454,6 +456,7 @@ class DQNAgent:
             epsilon=self.epsilon(),
             dqn=cfg,
             config_hash=checkpoint.config_hash({"dqn": cfg, "net": self.net_cfg}),
+            **self.actions.extra_meta(),
         )
         meta.update(extra)
         return meta
@@ -473,7 +476,7 @@ class DQNAgent:
         agent = cls(
             net["arch"],
             net["n_obs"],
-            meta["names"],
+            actions.from_meta(meta, str(path)),
             cfg,
             hidden=net["hidden"],
             circular=net["circular"],

@@ -47,13 +47,20 @@ class _Problem:
 
     horizon = 1
 
-    def __init__(self, space: str = "2d", seed: int = 0, noise: float = 0.15, n_obs: int = N_OBS):
-        self.names = P.space(space)
-        self.sizes = np.array([len(P.BINS[n]) for n in self.names])
+    def __init__(self, space="2d", seed: int = 0, noise: float = 0.15, n_obs: int = N_OBS):
+        # `space`: 2d or 7d (bins per parameter), or a `policy.actions` codec (e.g.
+        # `Members` of a library: one branch, one action per member)
+        from navtuner_cli.policy import actions
+
+        self.actions = actions.for_space(space) if isinstance(space, str) else space
+        self.space = space if isinstance(space, str) else self.actions.kind
+        self.names = self.actions.names
+        self.sizes = np.array(self.actions.sizes)
         self.noise, self.n_obs = float(noise), int(n_obs)
         rng = np.random.default_rng([int(seed), 7])
         # Best bins differ between contexts in every branch where the bin count allows.
-        self.best = np.stack([rng.permutation(k)[: len(LEVELS)] % k for k in self.sizes], axis=1)
+        # (a branch of fewer actions than contexts repeats them)
+        self.best = np.stack([np.resize(rng.permutation(k), len(LEVELS)) for k in self.sizes], axis=1)
 
     def observe(self, context: int, rng: np.random.Generator) -> np.ndarray:
         ranges = LEVELS[context] + self.noise * rng.standard_normal(self.n_obs)
@@ -90,7 +97,7 @@ def make_agent(problem: _Problem, cfg, hidden=(160, 128), seed: int = 0):
     """A `DQNAgent` with the tuner's input and action shapes for `problem`."""
     from navtuner_cli.learn.dqn import DQNAgent
 
-    return DQNAgent("mlp", problem.n_obs, problem.names, cfg, hidden=hidden, seed=seed)
+    return DQNAgent("mlp", problem.n_obs, problem.actions, cfg, hidden=hidden, seed=seed)
 
 
 def best_bin_rate(problem: _Problem, agent, rng: np.random.Generator, per_context: int = 50) -> float:
@@ -141,7 +148,7 @@ def run(problem: _Problem, agent, decisions: int, eval_every: int = 1000, seed: 
     rng = np.random.default_rng([int(seed), 1])
     eval_rng_seed = [int(seed), 2]
     agent.set_budget(decisions, "steps")
-    curve = Curve(problem.name, "7d" if len(problem.names) == 7 else "2d")
+    curve = Curve(problem.name, problem.space)
     t0 = time.perf_counter()
     done_decisions = 0
     while done_decisions < decisions:
@@ -172,6 +179,19 @@ def run(problem: _Problem, agent, decisions: int, eval_every: int = 1000, seed: 
                 break
     curve.wall_s = time.perf_counter() - t0
     return curve
+
+
+def member_library(k: int) -> dict:
+    """A library table of `k` distinct members (DV with d_LA at its first `k` bins),
+    for the known-answer problems of a DQN over library members."""
+    names = P.NAMES
+    members = []
+    for j in range(int(k)):
+        params = {n: getattr(P.DEFAULTS, n) for n in names}
+        params["max_depth"] = P.BINS["max_depth"][j]
+        members.append({"name": f"member_{j}", "params": params, "sr": 0.0, "adds": 0,
+                        "coverage": 0.0})  # fmt: skip
+    return {"format": "navtuner-library/1", "k": int(k), "members": members}
 
 
 # ------------------------------------------------------------------ choosing a member

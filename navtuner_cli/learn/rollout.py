@@ -18,9 +18,11 @@ Exploration is per branch: with probability epsilon a branch takes a uniform
 bin, else its greedy bin. Epsilon is fixed per rollout by the learner (from the
 rollout's index in the training budget); 0 gives the greedy policy.
 
-Warm start: an expert (the best-value curves read at the robot's true local
-rho, as the oracle tuner does) labels every decision; with `expert_drives` the
-expert's bins are also the actions (behaviour-cloning rollouts).
+Warm start: an expert labels every decision: for a tuner of bins, the
+best-value curves read at the robot's true local rho (as the oracle tuner
+does); for a tuner of library members (space library, `policy.actions.Members`),
+one fixed member, the library's best single setting. With `expert_drives` the
+expert's actions are also the actions taken (behaviour-cloning rollouts).
 """
 
 from __future__ import annotations
@@ -33,7 +35,8 @@ from navtuner_cli import params as P
 from navtuner_cli.learn.dqn import step_reward, terminal_reward
 from navtuner_cli.nav.reference import distance_to_path
 from navtuner_cli.params import Params, planner_params
-from navtuner_cli.policy.networks import build_inputs, obs_vector, params_indices
+from navtuner_cli.policy import actions
+from navtuner_cli.policy.networks import obs_vector, params_indices
 from navtuner_cli.spec import EpisodeSpec
 from navtuner_cli.tuners.base import Observation, TunerContext
 
@@ -41,9 +44,10 @@ from navtuner_cli.tuners.base import Observation, TunerContext
 class ExploringTuner:
     """Epsilon-greedy branching-DQN tuner that records its transitions.
 
-    `policy` maps a model input vector to greedy bin indices (a
-    `dqn.GreedyPolicy`); `expert` (a `tuners.oracle.BestValueCurves`) labels
-    each decision with the best-value bins.
+    `names`: the tuned parameters, or a `policy.actions` codec; `policy` maps a
+    model input vector to greedy actions (a `dqn.GreedyPolicy`); `expert` labels
+    each decision: a `tuners.oracle.BestValueCurves` (bins: the best-value bins)
+    or, for library members, the index of the member it always picks.
     """
 
     def __init__(
@@ -59,8 +63,9 @@ class ExploringTuner:
         if expert_drives and expert is None:
             raise ValueError("expert_drives needs an expert")
         self.name = "dqn_explore"
-        self.names = tuple(names)
-        self.sizes = [len(P.BINS[n]) for n in self.names]
+        self.codec = actions.of(names)
+        self.names = self.codec.names
+        self.sizes = list(self.codec.sizes)
         self.policy, self.epsilon = policy, float(epsilon)
         self.rng, self.observation = rng, observation
         self.expert, self.expert_drives = expert, expert_drives
@@ -69,7 +74,7 @@ class ExploringTuner:
         self.reference = np.asarray(context.reference, dtype=float).reshape(-1, 2)
         self.goal = np.asarray(context.world.goal, dtype=float)[:2]
         self.world = context.world
-        self.base = planner_params(context.spec.planner)
+        self.base = self.codec.start(planner_params(context.spec.planner))
         self._scan_scale = float(context.spec.sensor.range_max) + 1.0
         self.xs: list[np.ndarray] = []  # model input at each decision
         self.actions: list[np.ndarray] = []
@@ -85,7 +90,10 @@ class ExploringTuner:
 
     def expert_bins(self, pose) -> np.ndarray:
         """Best-value bins at the true local density; the planner's configured
-        values where the curves say nothing (no density, or a parameter they lack)."""
+        values where the curves say nothing (no density, or a parameter they lack).
+        For library members: the expert's member."""
+        if self.codec.kind == "members":
+            return np.array([int(self.expert)], dtype=np.int64)
         idx = params_indices(self.base, self.names)
         values = self.expert.values_at(float(self.world.density_at(float(pose[0]), float(pose[1]))))
         for i, name in enumerate(self.names):
@@ -95,7 +103,7 @@ class ExploringTuner:
 
     def act(self, observation: Observation) -> Params:
         obs = obs_vector(observation.egocircle, observation.scan, self.observation, self._scan_scale)
-        x = build_inputs(obs, params_indices(observation.params, self.names), self.names)
+        x = self.codec.inputs(obs, self.codec.current(observation.params))
         if self.xs:
             self.rewards.append(step_reward(self.distance(observation.pose)))
         eps = self.epsilon
@@ -111,7 +119,7 @@ class ExploringTuner:
         self.actions.append(action)
         if label is not None:
             self.labels.append(label)
-        return P.decode(action, self.names, base=observation.params)
+        return self.codec.decode(action, observation.params)
 
     def transitions(
         self, outcome: str, l_min: float, travelled: float, final_pose, n_in: int
@@ -165,14 +173,21 @@ def rollout(
     limit_threads()
     torch.set_num_threads(1)
     spec = EpisodeSpec.from_dict(spec_dict)
-    names = P.space(spec.tuner.space)
+    codec = policy_actions(policy_state, spec.tuner.space)
+    if expert_table is None:
+        expert = None
+    elif codec.kind == "members":
+        expert = int(expert_table["member"])
+    else:
+        expert = BestValueCurves(expert_table)
+    names = codec.names
     tuner = ExploringTuner(
-        names,
+        codec,
         GreedyPolicy(policy_from_state(policy_state)),
         epsilon,
         np.random.default_rng(np.random.SeedSequence([int(seed), 0xD9])),
         observation=spec.tuner.observation,
-        expert=BestValueCurves(expert_table) if expert_table is not None else None,
+        expert=expert,
         expert_drives=expert_drives,
     )
     run = simulate(spec, tuner)
@@ -199,6 +214,14 @@ def rollout(
             "epsilon": float(epsilon),
         },
     }
+
+
+def policy_actions(policy_state: dict, space: str):
+    """The action codec of a policy snapshot (`DQNAgent.policy_state()`): its
+    library's members if it keeps one, else the bins of `space`."""
+    if "library" in policy_state:
+        return actions.Members(policy_state["library"], "the policy snapshot's library")
+    return actions.Bins(policy_state.get("names") or P.space(space))
 
 
 def net_inputs(policy_state: dict) -> int:

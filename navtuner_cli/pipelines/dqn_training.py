@@ -69,7 +69,6 @@ from pathlib import Path
 import numpy as np
 
 from navtuner_cli import atomic
-from navtuner_cli import params as P
 from navtuner_cli.errors import NavTunerError
 from navtuner_cli.learn.training_world import (  # noqa: F401 - TRAIN_WORLD re-exported
     TRAIN_WORLD,
@@ -83,6 +82,7 @@ from navtuner_cli.runfolder import TRAIN_LOG_COLUMNS as LOG_COLUMNS  # noqa: F40
 from navtuner_cli.runfolder import TRAIN_LOG_FILE as LOG_FILE
 from navtuner_cli.runfolder import TRAIN_STATE_FILE as STATE_FILE
 from navtuner_cli.spec import EpisodeSpec, without_added_defaults
+from navtuner_cli.vocab import LIBRARY_SPACE
 
 SR_WINDOW = 50  # rollouts in the logged success rate
 # Not part of the config hash: they change how long or how wide, not what is learnt.
@@ -107,6 +107,7 @@ class TrainSetup:
     expert_table: dict | None  # best values (warm start), else None
     overrides: tuple[str, ...] = ()  # the user's overrides, for the greedy evaluation
     study: str = ""  # the id of the study it trains for (paths.study), kept in its models
+    library: dict | None = None  # space library: the library whose members are the actions
 
     @property
     def n_obs(self) -> int:
@@ -156,8 +157,14 @@ def prepare(overrides=(), name: str | None = None, note=None) -> TrainSetup:
         spec = dataclasses.replace(spec, seed=int(d.train_seed))
     name = check_sweep_name(name or f"train_{tuner.name}")
     runs = runs_dir(cfg)
-    table = None
-    if tuner.init == "warm" and d.warm_rollouts > 0:
+    table = library = None
+    if tuner.space == LIBRARY_SPACE:
+        library = _library(tuner)
+        if note is not None:
+            note(f"{tuner.name}: library {tuner.library} ({len(library['members'])} members)")
+    if library is not None and tuner.init == "warm" and d.warm_rollouts > 0:
+        table = {"member": 0}  # the expert holds member 0, the best single setting
+    elif tuner.init == "warm" and d.warm_rollouts > 0:
         from navtuner_cli.tuners.lookup import find_best_values
         from navtuner_cli.tuners.oracle import read_best_values
 
@@ -169,7 +176,11 @@ def prepare(overrides=(), name: str | None = None, note=None) -> TrainSetup:
     hashed["tuner"]["model"] = ""
     for key in _UNHASHED:
         hashed["tuner"]["dqn"].pop(key)
-    config_hash = checkpoint.config_hash({"spec": hashed, "expert": table})
+    hashed_parts = {"spec": hashed, "expert": table}
+    if library is not None:  # the members, not the file's path, are what is learnt
+        hashed_parts["library"] = library
+        hashed["tuner"].pop("library", None)
+    config_hash = checkpoint.config_hash(hashed_parts)
     return TrainSetup(
         spec,
         name,
@@ -178,7 +189,20 @@ def prepare(overrides=(), name: str | None = None, note=None) -> TrainSetup:
         table,
         tuple(overrides),
         study=str(cfg.paths.study),
+        library=library,
     )
+
+
+def _library(tuner) -> dict:
+    """The library a space-library tuner's actions are the members of."""
+    from navtuner_cli.policy import library as lib
+
+    if not tuner.library:
+        raise NavTunerError(
+            f"tuner {tuner.name} has space library but no tuner.library: give the "
+            f"library.json its actions are the members of (navtuner library build)"
+        )
+    return lib.read(tuner.library)
 
 
 # Training rollouts draw their episode seeds from [2^30, 2^31); collection,
@@ -229,18 +253,20 @@ class Trainer:
 
     def __init__(self, setup: TrainSetup, force: bool = False):
         from navtuner_cli.learn.dqn import DQNAgent
+        from navtuner_cli.policy import actions
 
         self.setup = setup
         spec = setup.spec
         self.cfg = spec.tuner.dqn
-        self.names = P.space(spec.tuner.space)
+        codec = actions.for_space(spec.tuner.space, setup.library)
+        self.names = codec.names
         self.out = setup.out_dir
         self.state_path, self.model_path = self.out / STATE_FILE, self.out / MODEL_FILE
         self.log_path = self.out / LOG_FILE
         self.agent = DQNAgent(
             spec.tuner.arch,
             setup.n_obs,
-            self.names,
+            codec,
             self.cfg,
             hidden=spec.tuner.hidden,
             circular=spec.tuner.observation == "egocircle",

@@ -20,7 +20,7 @@ import torch
 from navtuner_cli import params as P
 from navtuner_cli.errors import NavTunerError
 from navtuner_cli.params import Params, planner_params
-from navtuner_cli.policy import checkpoint
+from navtuner_cli.policy import actions, checkpoint
 from navtuner_cli.policy.networks import (
     BranchingQNet,
     GreedyPolicy,
@@ -55,7 +55,7 @@ class _ModelTuner:
             "arch": spec.arch,
             "observation": spec.observation,
         }
-        self.names: tuple[str, ...] = P.space(spec.space)
+        self.names: tuple[str, ...] = actions.branch_names(spec.space)
         self.n_obs = 0
         self._scan_scale = 1.0
 
@@ -71,7 +71,7 @@ class _ModelTuner:
         self._scan_scale = float(context.spec.sensor.range_max) + 1.0
         return planner_params(context.spec.planner)
 
-    def inputs(self, observation: Observation) -> np.ndarray:
+    def observation_vector(self, observation: Observation) -> np.ndarray:
         obs = obs_vector(
             observation.egocircle, observation.scan, self.observation, self._scan_scale
         )
@@ -80,6 +80,10 @@ class _ModelTuner:
                 f"observation has {obs.shape[0]} {self.observation} values, model {self.path} "
                 f"reads {self.n_obs}"
             )
+        return obs
+
+    def inputs(self, observation: Observation) -> np.ndarray:
+        obs = self.observation_vector(observation)
         return build_inputs(obs, params_indices(observation.params, self.names), self.names)
 
     def act(self, observation: Observation) -> Params:
@@ -112,7 +116,9 @@ class SupervisedTuner(_ModelTuner):
 
 
 class DQNTuner(_ModelTuner):
-    """Greedy branching-DQN policy: the bin with the largest Q in every branch."""
+    """Greedy branching-DQN policy: the action with the largest Q in every branch
+    (a bin per parameter, or for space library the member of the library the
+    checkpoint keeps; an episode then starts on member 0)."""
 
     def __init__(self, spec: TunerSpec, runs_dir="runs"):
         super().__init__(spec, runs_dir)
@@ -123,6 +129,7 @@ class DQNTuner(_ModelTuner):
                 f"{list(self.names)}"
             )
         try:
+            self.actions = actions.from_meta(meta, str(self.path))
             self.net = build_net(BranchingQNet, meta["net"])
             self.net.load_state_dict(state["online"])
         except (KeyError, TypeError, RuntimeError) as exc:
@@ -134,6 +141,32 @@ class DQNTuner(_ModelTuner):
         self.policy = GreedyPolicy(self.net)
         self.meta = meta
         self.n_obs = int(meta["net"]["n_obs"])
+        self.held: list[int] = []  # member index per decision (space library)
+
+    def reset(self, context: TunerContext) -> Params:
+        self.held = []
+        return self.actions.start(super().reset(context))
+
+    def inputs(self, observation: Observation) -> np.ndarray:
+        if self.actions.kind == "bins":
+            return super().inputs(observation)
+        obs = self.observation_vector(observation)
+        return self.actions.inputs(obs, self.actions.current(observation.params))
+
+    def act(self, observation: Observation) -> Params:
+        idx = self._indices(self.inputs(observation))
+        if self.actions.kind == "members":
+            self.held.append(int(idx[0]))
+        return self.actions.decode(idx, observation.params)
 
     def _indices(self, x: np.ndarray) -> np.ndarray:
         return self.policy(x)
+
+    def record(self) -> dict:
+        """For space library, what the episode's result keeps: how many decisions
+        held each member (the first 2 s, before any decision, are member 0's)."""
+        if self.actions.kind != "members":
+            return {}
+        names = self.actions.member_names
+        counts = np.bincount(np.asarray(self.held, dtype=np.int64), minlength=len(names))
+        return {"members": {n: int(c) for n, c in zip(names, counts, strict=True)}}

@@ -16,7 +16,7 @@ from navtuner_cli import params as P
 from navtuner_cli.errors import NavTunerError
 from navtuner_cli.spec import TunerSpec
 from navtuner_cli.tuners.base import Tuner
-from navtuner_cli.vocab import ARCHS, INITS, OBSERVATIONS  # noqa: F401 - re-exported
+from navtuner_cli.vocab import ARCHS, INITS, LIBRARY_SPACE, OBSERVATIONS  # noqa: F401 - re-exported
 
 Factory = Callable[[TunerSpec, Path], Tuner]
 
@@ -90,7 +90,14 @@ def check_spec(spec: TunerSpec) -> TunerSpec:
     ):
         if value not in choices:
             raise NavTunerError(f"unknown tuner.{field} {value!r}; choose one of {list(choices)}")
-    P.space(spec.space)
+    if spec.space == LIBRARY_SPACE:
+        if spec.kind != "dqn":
+            raise NavTunerError(
+                f"tuner.space=library is for dqn tuners (actions: library members); "
+                f"tuner {spec.name} is of kind {spec.kind!r}"
+            )
+    else:
+        P.space(spec.space)
     return spec
 
 

@@ -31,6 +31,7 @@ EXPECTED = {
     "dqn_2d_warm": ("dqn", "mlp", "2d", "warm"),
     "dqn_7d": ("dqn", "mlp", "7d", "scratch"),
     "dqn_2d_long": ("dqn", "mlp", "2d", "scratch"),
+    "dqn_library": ("dqn", "mlp", "library", "warm"),
 }
 
 
@@ -91,9 +92,10 @@ def test_registry_builds_every_preset(tmp_path, name):
     assert isinstance(start, Params)
     out = tuner.act(observation(params=start))
     P.validate(out)
-    names = P.space(full.tuner.space)
-    # Learned tuners only move the parameters of their space.
-    if full.tuner.kind in ("classifier", "regressor", "dqn"):
+    # Learned tuners only move the parameters of their space (a DQN over library
+    # members applies whole members).
+    if full.tuner.kind in ("classifier", "regressor", "dqn") and full.tuner.space != "library":
+        names = P.space(full.tuner.space)
         for n in set(P.NAMES) - set(names):
             assert getattr(out, n) == getattr(start, n)
 

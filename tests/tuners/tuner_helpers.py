@@ -83,12 +83,16 @@ def save_supervised(
 
 
 def save_dqn(path, arch="mlp", space="2d", observation="egocircle", n_obs=512, seed=0):
+    from navtuner_cli.learn import known_answer as K
     from navtuner_cli.learn.dqn import DQNAgent
+    from navtuner_cli.policy import actions
 
+    # space library: a DQN over the members of a 3-member library
+    codec = actions.Members(K.member_library(3)) if space == "library" else P.space(space)
     agent = DQNAgent(
         arch,
         n_obs,
-        P.space(space),
+        codec,
         DQNSpec(buffer_size=16),
         hidden=[32, 16],
         circular=observation == "egocircle",
