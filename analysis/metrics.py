@@ -123,9 +123,12 @@ def evaluation_rows(df: pd.DataFrame) -> pd.DataFrame:
     static_7d or dqn_7d_mode) is a setting compared beside the tuners. Episodes of a training's greedy snapshots
     (a model under a `snapshots/` folder) are learning-curve points, not the
     trained tuner. A world run on several layouts is split into one scene per
-    layout.
+    layout. A tuner's runs with a perturbed start (`world.start_jitter` /
+    `yaw_jitter`, the headroom's noise floor) are left out where the same tuner
+    also ran unperturbed: they measure chance, not the tuner.
     """
     d = finished(df)
+    d = d[~_perturbed_repeat(d)]
     if "tuner_model" in d:
         d = d[~d["tuner_model"].fillna("").str.contains(f"/{SNAPSHOT_DIR}/", regex=False)]
     if "swept" in d:
@@ -133,6 +136,18 @@ def evaluation_rows(df: pd.DataFrame) -> pd.DataFrame:
     if "tuner_kind" in d:
         d = d[(d["tuner_kind"] != "fixed") | (d["tuner"] != FIXED_PRESET) | defaults_mask(d)]
     return add_scene(d)
+
+
+def _perturbed_repeat(d: pd.DataFrame) -> pd.Series:
+    """Rows with a perturbed start of a tuner that also has unperturbed rows."""
+    if d.empty or "tuner" not in d:
+        return pd.Series(False, index=d.index)
+    moved = pd.Series(False, index=d.index)
+    for col in ("start_jitter", "yaw_jitter"):
+        if col in d:
+            moved |= pd.to_numeric(d[col], errors="coerce").fillna(0.0) != 0.0
+    plain = (~moved).groupby(d["tuner"]).transform("any")
+    return moved & plain
 
 
 def add_scene(df: pd.DataFrame) -> pd.DataFrame:

@@ -152,6 +152,26 @@ def test_evaluation_rows_keep_a_studys_fixed_presets(tmp_path):
     }  # fmt: skip
 
 
+def test_evaluation_rows_leave_out_a_tuners_perturbed_repeat(tmp_path):
+    # family_mode_b ran its problems twice, once with the start moved 0.1 mm (the
+    # headroom's noise floor): the paired tables see only the unperturbed runs. A tuner
+    # that only ran perturbed keeps its runs.
+    import dataclasses
+
+    eps = []
+    for tuner, jitter, outcome in (("family_mode_b", 0.0, "success"), ("family_mode_b", 1e-4, "collision"),
+                                   ("moved_only", 1e-4, "success")):  # fmt: skip
+        spec, result = make_episode(tuner=tuner, kind="fixed", params={"max_depth": 1.5},
+                                    outcome=outcome)  # fmt: skip
+        spec = dataclasses.replace(spec, world=dataclasses.replace(spec.world, start_jitter=jitter))
+        eps.append(({"tuner": tuner, "jitter": jitter}, spec, result))
+    df = analysis.load([write_run(tmp_path / "jitter", eps)])
+    assert len(df) == 3
+    ev = metrics.evaluation_rows(df)
+    assert sorted(zip(ev["tuner"], ev["outcome"], strict=True)) == [
+        ("family_mode_b", "success"), ("moved_only", "success")]  # fmt: skip
+
+
 def test_best_and_worst_values_with_ties(sweep_run):
     df = analysis.load(sweep_run)
     best = metrics.best_value(df, "max_depth").set_index("rho")
