@@ -22,6 +22,7 @@ from analysis import (
     by_difficulty,
     figures,
     headline,
+    library,
     loading,
     metrics,
     page,
@@ -121,6 +122,7 @@ def build(
         ("Paired vs the best fixed setting", lambda: _paired_best_fixed(ev)),
         ("Training seeds", lambda: _training_seeds(ev)),
         ("Headroom", lambda: _headroom(df)),
+        ("Library choices", lambda: _library_choices(df)),
         ("Difficulty", lambda: _difficulty(ev)),
         ("BARN", lambda: _barn(df, run_dirs)),
         ("BARN paths", lambda: _barn_paths(df, run_dirs)),
@@ -490,6 +492,31 @@ def _headroom(df):
         "reach at most; 'all agree' is the share of problems where every configuration had the "
         "same outcome (where choosing cannot matter). " + floor,
         tables=[Table("headroom", "Headroom", shown, 1)],
+    )
+    return item, None
+
+
+def _library_choices(df):
+    if "member" not in df or not df["member"].notna().any():
+        return None, None  # no tuner that picks library members: nothing to say
+    t = library.choices(metrics.evaluation_rows(df))
+    shown = t.copy()
+    names = {}
+    for col in shown.columns:
+        if col in ("tuner", "scene", "level", "n"):
+            continue
+        shown[col] = 100 * shown[col]  # fractions -> %
+        member = col.removeprefix("sr ")
+        names[col] = f"SR when {member} held (%)" if col.startswith("sr ") else f"{col} held (%)"
+    shown = shown.rename(columns=names)
+    item = Item(
+        "library_choices",
+        "Library choices: which member each tuner held, and how those episodes ended",
+        "Per tuner that picks library members, scene and level: the share of its episodes "
+        "that held each member (a chooser: the member picked at the first decision; a DQN "
+        "over members: the one it held for most decisions) and the success rate of those "
+        "episodes (sr <member>). Empty cells: the member was never held there.",
+        tables=[Table("library_choices", "Library choices", shown, 1)],
     )
     return item, None
 

@@ -164,12 +164,28 @@ def test_an_episode_records_the_member_and_the_analysis_counts_the_choices(tmp_p
         result.extra["tuner"] = {"member": member, "member_index": int(member == "m_b")}
         eps.append(({}, spec, result))
     eps.append(({}, *make_episode(fraction=1.0, rho=0.75, seed=0)))  # DV: no member
-    t = library.choices(analysis.load([write_run(tmp_path / "c", eps)]))
-    assert len(t) == 1
-    r = t.iloc[0]
-    assert (r["tuner"], r["n"]) == ("chooser", 4)
+    # A DQN over library members records its decisions per member: the member of an
+    # episode is the one it held most (a tie: the first in library order).
+    for seed, counts in enumerate([{"m_a": 1, "m_b": 4}, {"m_a": 2, "m_b": 2}]):
+        spec, result = make_episode(fraction=1.0, rho=0.75, seed=seed, tuner="dqn_library")
+        result.extra["tuner"] = {"members": counts}
+        eps.append(({}, spec, result))
+    run = write_run(tmp_path / "c", eps)
+    t = library.choices(analysis.load([run])).set_index("tuner")
+    assert len(t) == 2
+    r = t.loc["chooser"]
+    assert r["n"] == 4
     assert r["m_a"] == pytest.approx(0.75) and r["m_b"] == pytest.approx(0.25)
     assert r["sr m_a"] == pytest.approx(2 / 3) and r["sr m_b"] == pytest.approx(1.0)
+    assert t.loc["dqn_library", "m_a"] == pytest.approx(0.5) and t.loc["dqn_library", "m_b"] == pytest.approx(0.5)
+
+    # The report draws it as its own section, in % of episodes.
+    from analysis import report
+
+    rep = report.build([run], tmp_path / "report")
+    text = (tmp_path / "report" / "library_choices.md").read_text()
+    assert "m_a held (%)" in text and "SR when m_b held (%)" in text and "75.0" in text
+    assert not any(n.startswith("Library choices") for n in rep.notes)
 
 
 def test_library_and_chooser_errors_are_one_line_exit_2(tmp_path, capsys):
