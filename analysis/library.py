@@ -149,3 +149,105 @@ def choices(df: pd.DataFrame) -> pd.DataFrame:
             row[f"sr {member}"] = float(h["success"].mean())
         rows.append(row)
     return pd.DataFrame(rows)
+
+
+# ------------------------------------------------------------------ predictability
+
+# What a problem's own measurements say of it: the difficulty metrics of its world and
+# obstacles (BARN's five) and its reference path length. They describe the whole
+# problem, more than a robot senses at its start: if they cannot tell which member
+# solves a problem, a chooser reading the first observation has little hope.
+FEATURES = (*(f"difficulty.{n}" for n in ("distance_closest_obstacle", "average_visibility",
+            "dispersion", "characteristic_dimension", "tortuosity")), "l_min")  # fmt: skip
+
+
+def auc(score, positive) -> float:
+    """Area under the ROC curve of `score` for the boolean `positive` (ties count
+    half); NaN when either class is empty."""
+    from scipy import stats
+
+    score, positive = np.asarray(score, float), np.asarray(positive, bool)
+    n1, n0 = int(positive.sum()), int((~positive).sum())
+    if n1 == 0 or n0 == 0:
+        return float("nan")
+    ranks = stats.rankdata(score)
+    return float((ranks[positive].sum() - n1 * (n1 + 1) / 2) / (n1 * n0))
+
+
+def auc_se(a: float, n1: int, n0: int) -> float:
+    """Hanley and McNeil's (1982) standard error of an AUC `a` from n1 positives and
+    n0 negatives."""
+    if not (n1 > 0 and n0 > 0) or not np.isfinite(a):
+        return float("nan")
+    q1, q2 = a / (2 - a), 2 * a * a / (1 + a)
+    var = (a * (1 - a) + (n1 - 1) * (q1 - a * a) + (n0 - 1) * (q2 - a * a)) / (n1 * n0)
+    return float(np.sqrt(max(var, 0.0)))
+
+
+def cross_validated_scores(x: np.ndarray, y: np.ndarray, folds: int = 5, seed: int = 0,
+                           l2: float = 1.0) -> np.ndarray:  # fmt: skip
+    """Out-of-fold scores of an L2-penalised logistic regression of `y` on `x`
+    (features standardised on each training fold; fold of a row fixed by `seed`)."""
+    from scipy import optimize
+
+    x, y = np.asarray(x, float), np.asarray(y, float)
+    n = len(y)
+    order = np.random.default_rng(seed).permutation(n)
+    out = np.zeros(n)
+    for f in range(min(int(folds), n)):
+        test = order[f :: int(folds)]
+        train = np.setdiff1d(order, test)
+        mu, sd = x[train].mean(axis=0), x[train].std(axis=0) + 1e-9
+        a = np.c_[np.ones(len(train)), (x[train] - mu) / sd]
+        b = np.c_[np.ones(len(test)), (x[test] - mu) / sd]
+        yt = y[train]
+
+        def loss(w, a=a, yt=yt):
+            z = a @ w
+            p = 1.0 / (1.0 + np.exp(-z))
+            grad = a.T @ (p - yt) + 2 * l2 * np.r_[0.0, w[1:]]
+            return float(np.sum(np.logaddexp(0.0, z) - yt * z) + l2 * np.sum(w[1:] ** 2)), grad
+
+        w = optimize.minimize(loss, np.zeros(a.shape[1]), jac=True, method="L-BFGS-B").x
+        out[test] = b @ w
+    return out
+
+
+def predictability(df: pd.DataFrame, folds: int = 5, seed: int = 0) -> pd.DataFrame:
+    """How well the problems' own measurements (`FEATURES`, plus the placement) predict
+    the outcomes of fixed settings run on shared problems (`success_matrix`, pooled).
+
+    First row: the best single setting's success (does difficulty predict failure?);
+    then one row per other setting j: on the problems where exactly one of the best and
+    j succeeds (discordant: where choosing matters), whether j is the one. Each with the
+    out-of-fold AUC of a logistic regression (`cross_validated_scores`) and its
+    Hanley-McNeil standard error; 0.5 is no information."""
+    s, _ = success_matrix(df)
+    d = paired.fixed_rows(df).drop_duplicates(["scene", "level", "world_index", "seed"])
+    d = d.set_index(["scene", "level", "world_index", "seed"])
+    cols = [c for c in FEATURES if c in d and d[c].notna().any()]
+    if not cols:
+        raise ValueError("the episodes carry no difficulty metrics to predict from")
+    x = d.loc[s.index, cols].astype(float)
+    x["nonuniform"] = (d.loc[s.index, "placement"] == "nonuniform").astype(float)
+    x = x.fillna(x.mean()).to_numpy()
+    best = str(s.mean().idxmax())
+    rows = []
+
+    def row(setting, question, mask, positive):
+        n1, n0 = int(positive.sum()), int((~positive).sum())
+        a = auc(cross_validated_scores(x[mask], positive, folds, seed), positive) if n1 and n0 and len(positive) >= 2 * folds else float("nan")  # fmt: skip
+        rows.append({"setting": setting, "question": question, "n": int(mask.sum()),
+                     "positives": n1, "auc": a, "auc_se": auc_se(a, n1, n0)})  # fmt: skip
+
+    everything = np.ones(len(s), bool)
+    row(best, "succeeds (all problems)", everything, s[best].to_numpy(bool))
+    for j in s.columns:
+        if str(j) == best:
+            continue
+        disc = s[best].to_numpy(bool) != s[j].to_numpy(bool)
+        row(str(j), f"succeeds where exactly one of it and {best} does", disc,
+            s[j].to_numpy(bool)[disc])  # fmt: skip
+    out = pd.DataFrame(rows)
+    out.attrs["features"] = [*cols, "nonuniform"]
+    return out

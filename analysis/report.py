@@ -122,6 +122,7 @@ def build(
         ("Paired vs the best fixed setting", lambda: _paired_best_fixed(ev)),
         ("Training seeds", lambda: _training_seeds(ev)),
         ("Headroom", lambda: _headroom(df)),
+        ("Headroom predictability", lambda: _predictability(df)),
         ("Library choices", lambda: _library_choices(df)),
         ("Difficulty", lambda: _difficulty(ev)),
         ("BARN", lambda: _barn(df, run_dirs)),
@@ -492,6 +493,31 @@ def _headroom(df):
         "reach at most; 'all agree' is the share of problems where every configuration had the "
         "same outcome (where choosing cannot matter). " + floor,
         tables=[Table("headroom", "Headroom", shown, 1)],
+    )
+    return item, None
+
+
+def _predictability(df):
+    try:
+        s, _ = library.success_matrix(df)
+    except ValueError:
+        return None, None  # no fixed settings on shared problems: the Headroom note says so
+    if s.shape[1] < 2:
+        return None, None
+    t = library.predictability(df)
+    feats = ", ".join(f.removeprefix("difficulty.") for f in t.attrs["features"])
+    item = Item(
+        "headroom_predictability",
+        "Headroom predictability: do a problem's own measurements say which setting solves it?",
+        "On the problems every fixed setting finished (pooled over the cells): first, whether "
+        "the best single setting succeeds; then, for each other setting, on the problems where "
+        "exactly one of it and the best succeeds (where choosing matters), whether it is that "
+        "one. auc: out-of-fold (5 folds) AUC of an L2-penalised logistic regression on the "
+        f"problem's measurements ({feats}); auc_se: its Hanley-McNeil standard error. 0.5 is "
+        "no information. The measurements describe the whole problem, more than a robot "
+        "senses at its start: an AUC near 0.5 here leaves a chooser reading the first "
+        "observation little to learn.",
+        tables=[Table("headroom_predictability", "Headroom predictability", t, 3)],
     )
     return item, None
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 
+import numpy as np
 import pandas as pd
 import pytest
 
@@ -88,3 +89,57 @@ def test_build_refuses_candidates_without_shared_problems(tmp_path):
     b = [({}, s, r) for _, s, r in b]
     with pytest.raises(ValueError, match="share no problem"):
         library.build(analysis.load([write_run(tmp_path / "r", a + b)]))
+
+
+def test_auc_and_its_standard_error_by_hand():
+    assert library.auc([1, 2, 3, 4], [False, False, True, True]) == 1.0
+    assert library.auc([4, 3, 2, 1], [False, False, True, True]) == 0.0
+    assert library.auc([1, 1, 1, 1], [False, True, False, True]) == 0.5  # ties count half
+    assert np.isnan(library.auc([1, 2], [True, True]))
+    # Hanley-McNeil at A = 0.5 with 50 + 50: (0.25 + 49/12 + 49/12) / 2500
+    assert library.auc_se(0.5, 50, 50) == pytest.approx(np.sqrt((0.25 + 98 / 12) / 2500))
+
+
+def test_predictability_finds_a_winner_the_metrics_give_away_and_not_a_random_one(tmp_path):
+    # 120 problems. "a" (the best) succeeds on a random 75 %. "c" wins exactly where a
+    # fails on the high seeds and loses on part of a's low-seed successes: where one of
+    # them succeeds, c wins on the high seeds, which the synthetic dispersion and
+    # tortuosity (rising with the seed) give away. "b" flips a's outcome on random
+    # high-seed problems: whether b wins there is a's coin, which nothing measures.
+    rng = np.random.default_rng(5)
+    n = 120
+    seed = np.arange(n)
+    a = rng.random(n) < 0.75
+    b = np.where((seed >= 60) & (rng.random(n) < 0.4), ~a, a)
+    c = np.where((seed >= 60) & ~a, True, np.where((seed < 60) & a & (rng.random(n) < 0.6), False, a))
+    eps = []
+    for name, ok, d_la in (("a", a, 1.5), ("b", b, 2.5), ("c", c, 3.5)):
+        for k in range(n):
+            spec, result = make_episode(fraction=1.0, rho=0.75, seed=k, tuner=name, kind="fixed",
+                                        params={"max_depth": d_la},
+                                        outcome="success" if ok[k] else "collision")  # fmt: skip
+            eps.append(({}, spec, result))
+    t = library.predictability(analysis.load([write_run(tmp_path / "p", eps)])).set_index("setting")
+    assert list(t.index) == ["a", "b", "c"]
+    assert t.loc["a", "n"] == n and t.loc["a", "positives"] == a.sum()
+    assert t.loc["b", "n"] == (a != b).sum() and t.loc["b", "positives"] == (b & ~a).sum()
+    assert t.loc["c", "auc"] > 0.9
+    assert abs(t.loc["b", "auc"] - 0.5) < 2.5 * t.loc["b", "auc_se"]
+
+
+def test_the_report_draws_the_predictability_of_fixed_settings_on_shared_problems(tmp_path):
+    from analysis import report
+
+    eps = []
+    for name, d_la in (("a", 1.5), ("b", 2.5)):
+        for k in range(40):
+            ok = (k % 3 != 0) if name == "a" else (k % 2 == 0)
+            spec, result = make_episode(fraction=1.0, rho=0.75, seed=k, tuner=name, kind="fixed",
+                                        params={"max_depth": d_la},
+                                        outcome="success" if ok else "collision")  # fmt: skip
+            eps.append(({}, spec, result))
+    run = write_run(tmp_path / "p", eps)
+    rep = report.build([run], tmp_path / "report")
+    text = (tmp_path / "report" / "headroom_predictability.md").read_text()
+    assert "succeeds (all problems)" in text and "| b " in text
+    assert not any(n.startswith("Headroom predictability") for n in rep.notes)
