@@ -64,6 +64,7 @@ WEIGHT_KEYS = {"dqn": ("online",), "classifier": ("net",), "regressor": ("net",)
 # plus where it came from.
 META_KEYS = (
     "kind", "space", "arch", "observation", "n_obs", "names", "net",
+    "library",  # a DQN over library members: its members (policy.actions.Members)
     "code_version", "created", "config_hash", "study",
 )  # fmt: skip
 

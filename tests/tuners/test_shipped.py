@@ -30,7 +30,11 @@ def trained_dqn(path, space="7d", seed=0, study=None):
     here, the replay buffer too (with a transition in it)."""
     from navtuner_cli.learn.dqn import DQNAgent
 
-    agent = DQNAgent("mlp", 512, P.space(space), DQNSpec(buffer_size=16), hidden=[32, 16],
+    from navtuner_cli.learn import known_answer as K
+    from navtuner_cli.policy import actions
+
+    names = actions.Members(K.member_library(3)) if space == "library" else P.space(space)
+    agent = DQNAgent("mlp", 512, names, DQNSpec(buffer_size=16), hidden=[32, 16],
                      circular=True, seed=seed)  # fmt: skip
     n_in = agent.n_in
     agent.buffer.add(np.zeros(n_in, np.float32), np.zeros(len(agent.names), np.int64), 1.0,
@@ -199,6 +203,19 @@ def test_a_shipped_dqn_is_weights_only_and_acts_the_same(folder, tmp_path):
     acts = [(a.act(o), b.act(o)) for o in _observations()]
     assert all(x == y for x, y in acts)
     assert len({x for x, _ in acts}) > 1  # the observations do tell the actions apart
+
+
+def test_a_shipped_dqn_over_library_members_keeps_its_library(folder, tmp_path):
+    entry, src = ship_dqn(tmp_path, preset="dqn_library", space="library")
+    dest = folder / entry.path
+    assert torch.load(dest, weights_only=True)["meta"]["library"]["members"][2]["name"] == "member_2"
+    spec = TunerSpec(name="dqn_library", kind="dqn", space="library")
+    a = DQNTuner(dataclasses.replace(spec, model=str(src)))
+    b = DQNTuner(dataclasses.replace(spec, model=str(dest)))
+    ctx = context(EpisodeSpec())
+    assert a.reset(ctx) == b.reset(ctx)  # both start on member 0
+    obs = list(_observations(space="7d"))
+    assert [a.act(o) for o in obs] == [b.act(o) for o in obs]
 
 
 def test_a_shipped_supervised_model_acts_the_same(folder, tmp_path):
