@@ -151,6 +151,45 @@ def choices(df: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def _decision_counts(text) -> dict[str, int]:
+    """'name:count;name:count' (the member_decisions column) as {name: count}."""
+    out = {}
+    for part in str(text).split(";"):
+        name, _, count = part.rpartition(":")
+        out[name] = int(count)
+    return out
+
+
+def decisions(df: pd.DataFrame) -> pd.DataFrame:
+    """Per tuner that re-decides among library members (a DQN over members: the
+    `member_decisions` column), scene and level: episodes (n), the share of all its
+    decisions that held each member (a column per member, fractions, library order),
+    the share of episodes that left member 0 at least once (`switched`), and the
+    success rate of those episodes and of the ones that held member 0 throughout."""
+    d = df[df["member_decisions"].notna()] if "member_decisions" in df else df.iloc[0:0]
+    if d.empty:
+        raise ValueError("no episode of a tuner that re-decides among library members")
+    from analysis import metrics
+
+    d = metrics.add_scene(paired.problem_rows(d))
+    rows = []
+    for (tuner, scene, level), g in d.groupby(["tuner", "scene", "level"], sort=False):
+        counts = [_decision_counts(t) for t in g["member_decisions"]]
+        names = list(dict.fromkeys(n for c in counts for n in c))
+        total = {n: sum(c.get(n, 0) for c in counts) for n in names}
+        every = max(sum(total.values()), 1)
+        first = names[0]
+        moved = np.array([sum(v for k, v in c.items() if k != first) > 0 for c in counts])
+        ok = g["success"].to_numpy(bool)
+        row = {"tuner": tuner, "scene": scene, "level": level, "n": int(len(g))}
+        row.update({n: total[n] / every for n in names})
+        row.update({"switched": float(moved.mean()),
+                    "sr switched": float(ok[moved].mean()) if moved.any() else np.nan,
+                    f"sr held {first}": float(ok[~moved].mean()) if (~moved).any() else np.nan})  # fmt: skip
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
 # ------------------------------------------------------------------ predictability
 
 # What a problem's own measurements say of it: the difficulty metrics of its world and

@@ -71,6 +71,9 @@ STANDARD_COLUMNS = (
     # chooser's after its first decision (`ChooserTuner.record`), a DQN over library
     # members the one it held for most decisions (`DQNTuner.record`): result.extra.tuner.
     "member",
+    # A DQN over library members: its decisions per member, "name:count;name:count"
+    # in library order (`DQNTuner.record`; None for every other tuner).
+    "member_decisions",
     "error",
     "finished_at",
     "host",
@@ -209,7 +212,10 @@ def episode_row(record: dict, run: str) -> dict:
     difficulty = result.get("difficulty") or {}
     for name, col in zip(DIFFICULTY_METRICS, DIFFICULTY_COLUMNS, strict=True):
         row[col] = difficulty.get(name)
-    row["member"] = _member((result.get("extra") or {}).get("tuner") or {})
+    said = (result.get("extra") or {}).get("tuner") or {}
+    row["member"] = _member(said)
+    counts = said.get("members")
+    row["member_decisions"] = ";".join(f"{k}:{int(v)}" for k, v in counts.items()) if counts else None
     if record["status"] == "error" and not row["outcome"]:
         row["outcome"] = "error"
     return row

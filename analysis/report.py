@@ -535,14 +535,33 @@ def _library_choices(df):
         member = col.removeprefix("sr ")
         names[col] = f"SR when {member} held (%)" if col.startswith("sr ") else f"{col} held (%)"
     shown = shown.rename(columns=names)
-    item = Item(
-        "library_choices",
-        "Library choices: which member each tuner held, and how those episodes ended",
+    tabs = [Table("library_choices", "Library choices", shown, 1)]
+    caption = (
         "Per tuner that picks library members, scene and level: the share of its episodes "
         "that held each member (a chooser: the member picked at the first decision; a DQN "
         "over members: the one it held for most decisions) and the success rate of those "
-        "episodes (sr <member>). Empty cells: the member was never held there.",
-        tables=[Table("library_choices", "Library choices", shown, 1)],
+        "episodes (sr <member>). Empty cells: the member was never held there."
+    )
+    if "member_decisions" in df and df["member_decisions"].notna().any():
+        dec = library.decisions(metrics.evaluation_rows(df))
+        shown = dec.copy()
+        for col in shown.columns:
+            if col not in ("tuner", "scene", "level", "n"):
+                shown[col] = 100 * shown[col]
+        shown = shown.rename(columns={c: f"{c} (%)" for c in shown.columns
+                                      if c not in ("tuner", "scene", "level", "n")})  # fmt: skip
+        tabs.append(Table("library_decisions", "Decisions per member", shown, 1))
+        caption += (
+            " Decisions per member, for a tuner that re-decides every 2 s: the share of all "
+            "its decisions that held each member, the share of episodes that left member 0 "
+            "at least once (switched), and the SR of those and of the episodes that held "
+            "member 0 throughout."
+        )
+    item = Item(
+        "library_choices",
+        "Library choices: which member each tuner held, and how those episodes ended",
+        caption,
+        tables=tabs,
     )
     return item, None
 

@@ -186,6 +186,12 @@ def test_an_episode_records_the_member_and_the_analysis_counts_the_choices(tmp_p
     text = (tmp_path / "report" / "library_choices.md").read_text()
     assert "m_a held (%)" in text and "SR when m_b held (%)" in text and "75.0" in text
     assert not any(n.startswith("Library choices") for n in rep.notes)
+    # The DQN's decisions per member: 5 + 4 decisions, 3 of them member 0's; both
+    # episodes left member 0 (DV's episode has no decisions to count).
+    dec = library.decisions(analysis.load([run])).set_index("tuner")
+    assert list(dec.index) == ["dqn_library"]
+    assert dec.loc["dqn_library", "m_a"] == pytest.approx(3 / 9) and dec.loc["dqn_library", "switched"] == 1.0
+    assert "switched (%)" in (tmp_path / "report" / "library_decisions.md").read_text()
 
 
 def test_library_and_chooser_errors_are_one_line_exit_2(tmp_path, capsys):
