@@ -27,6 +27,7 @@ import pandas as pd
 
 from analysis import paired
 from navtuner_cli import params as P
+from navtuner_cli.stats import auc, auc_se
 
 RULE = (
     "greedy complementarity: member 0 has the highest pooled success rate; each next "
@@ -198,29 +199,6 @@ def decisions(df: pd.DataFrame) -> pd.DataFrame:
 # solves a problem, a chooser reading the first observation has little hope.
 FEATURES = (*(f"difficulty.{n}" for n in ("distance_closest_obstacle", "average_visibility",
             "dispersion", "characteristic_dimension", "tortuosity")), "l_min")  # fmt: skip
-
-
-def auc(score, positive) -> float:
-    """Area under the ROC curve of `score` for the boolean `positive` (ties count
-    half); NaN when either class is empty."""
-    from scipy import stats
-
-    score, positive = np.asarray(score, float), np.asarray(positive, bool)
-    n1, n0 = int(positive.sum()), int((~positive).sum())
-    if n1 == 0 or n0 == 0:
-        return float("nan")
-    ranks = stats.rankdata(score)
-    return float((ranks[positive].sum() - n1 * (n1 + 1) / 2) / (n1 * n0))
-
-
-def auc_se(a: float, n1: int, n0: int) -> float:
-    """Hanley and McNeil's (1982) standard error of an AUC `a` from n1 positives and
-    n0 negatives."""
-    if not (n1 > 0 and n0 > 0) or not np.isfinite(a):
-        return float("nan")
-    q1, q2 = a / (2 - a), 2 * a * a / (1 + a)
-    var = (a * (1 - a) + (n1 - 1) * (q1 - a * a) + (n0 - 1) * (q2 - a * a)) / (n1 * n0)
-    return float(np.sqrt(max(var, 0.0)))
 
 
 def cross_validated_scores(x: np.ndarray, y: np.ndarray, folds: int = 5, seed: int = 0,

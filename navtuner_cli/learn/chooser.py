@@ -32,6 +32,7 @@ from torch import nn
 from navtuner_cli.errors import NavTunerError
 from navtuner_cli.policy.chooser import KIND, Chooser, choose  # noqa: F401 - re-exported
 from navtuner_cli.policy.networks import SupervisedNet, build_net, net_config, seeded
+from navtuner_cli.stats import auc
 
 
 @dataclass
@@ -129,19 +130,6 @@ def train(x: np.ndarray, y: np.ndarray, settings: ChooserSettings, seed: int = 0
         "validation": outcome_of(chooser.choose(x[va]), y[va]),
     }
     return chooser, metrics, history
-
-
-def auc(score: np.ndarray, label: np.ndarray) -> float:
-    """Area under the ROC curve of `score` for the bool `label` (ties count half);
-    NaN when either class is empty. 0.5: the score says nothing."""
-    from scipy.stats import rankdata
-
-    label = np.asarray(label, dtype=bool)
-    n1, n0 = int(label.sum()), int((~label).sum())
-    if n1 == 0 or n0 == 0:
-        return float("nan")
-    ranks = rankdata(np.asarray(score, dtype=float))
-    return float((ranks[label].sum() - n1 * (n1 + 1) / 2) / (n1 * n0))
 
 
 def cross_validated(x, y, settings: ChooserSettings, seed: int = 0, folds: int = 4) -> dict:

@@ -10,6 +10,7 @@ import pytest
 
 import analysis
 from analysis import library
+from navtuner_cli import stats
 from tests.analysis.conftest import make_episode, write_run
 
 
@@ -92,12 +93,12 @@ def test_build_refuses_candidates_without_shared_problems(tmp_path):
 
 
 def test_auc_and_its_standard_error_by_hand():
-    assert library.auc([1, 2, 3, 4], [False, False, True, True]) == 1.0
-    assert library.auc([4, 3, 2, 1], [False, False, True, True]) == 0.0
-    assert library.auc([1, 1, 1, 1], [False, True, False, True]) == 0.5  # ties count half
-    assert np.isnan(library.auc([1, 2], [True, True]))
+    assert stats.auc([1, 2, 3, 4], [False, False, True, True]) == 1.0
+    assert stats.auc([4, 3, 2, 1], [False, False, True, True]) == 0.0
+    assert stats.auc([1, 1, 1, 1], [False, True, False, True]) == 0.5  # ties count half
+    assert np.isnan(stats.auc([1, 2], [True, True]))
     # Hanley-McNeil at A = 0.5 with 50 + 50: (0.25 + 49/12 + 49/12) / 2500
-    assert library.auc_se(0.5, 50, 50) == pytest.approx(np.sqrt((0.25 + 98 / 12) / 2500))
+    assert stats.auc_se(0.5, 50, 50) == pytest.approx(np.sqrt((0.25 + 98 / 12) / 2500))
 
 
 def test_predictability_finds_a_winner_the_metrics_give_away_and_not_a_random_one(tmp_path):
