@@ -173,7 +173,7 @@ def rollout(
     limit_threads()
     torch.set_num_threads(1)
     spec = EpisodeSpec.from_dict(spec_dict)
-    codec = policy_actions(policy_state, spec.tuner.space)
+    codec = actions.from_meta(policy_state, "the policy snapshot")
     if expert_table is None:
         expert = None
     elif codec.kind == "members":
@@ -214,14 +214,6 @@ def rollout(
             "epsilon": float(epsilon),
         },
     }
-
-
-def policy_actions(policy_state: dict, space: str):
-    """The action codec of a policy snapshot (`DQNAgent.policy_state()`): its
-    library's members if it keeps one, else the bins of `space`."""
-    if "library" in policy_state:
-        return actions.Members(policy_state["library"], "the policy snapshot's library")
-    return actions.Bins(policy_state.get("names") or P.space(space))
 
 
 def net_inputs(policy_state: dict) -> int:

@@ -29,7 +29,7 @@ from navtuner_cli import params as P
 from navtuner_cli.errors import NavTunerError
 from navtuner_cli.params import Params
 from navtuner_cli.policy import library as lib
-from navtuner_cli.policy.networks import build_inputs, params_indices
+from navtuner_cli.policy.networks import build_inputs, join_inputs, params_indices
 from navtuner_cli.vocab import LIBRARY_SPACE
 
 MEMBER_BRANCH = "member"
@@ -89,12 +89,8 @@ class Members:
         return np.array([int(np.abs(self._points - p).sum(axis=1).argmin())], dtype=np.int64)
 
     def inputs(self, obs, current) -> np.ndarray:
-        obs = np.asarray(obs, dtype=np.float32)
         k = max(len(self.members) - 1, 1)
-        par = np.asarray(current, dtype=np.float32) / np.float32(k)
-        if obs.ndim == 1:
-            return np.concatenate([obs, par.reshape(-1)])
-        return np.concatenate([obs, par.reshape(len(obs), -1)], axis=1)
+        return join_inputs(obs, np.asarray(current, dtype=np.float32) / np.float32(k))
 
     def decode(self, action, base: Params) -> Params:
         j = int(np.asarray(action).reshape(-1)[0])
@@ -114,7 +110,8 @@ def of(names_or_codec) -> Bins | Members:
 
 
 def from_meta(meta: dict, source: str = "the checkpoint") -> Bins | Members:
-    """The codec a checkpoint's metadata describes: its library if it keeps one."""
+    """The codec a checkpoint's metadata (or a `DQNAgent.policy_state()` snapshot)
+    describes: its library's members if it keeps one, else the bins of its names."""
     if "library" in meta:
         return Members(meta["library"], f"the library inside {source}")
     return Bins(meta.get("names", ()))

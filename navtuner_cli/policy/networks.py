@@ -87,8 +87,14 @@ def params_vector(indices, names) -> np.ndarray:
 def build_inputs(obs, indices, names) -> np.ndarray:
     """Model inputs: observation vectors (N, n_obs) or (n_obs,) and bin indices
     (N, len(names)) or (len(names),) concatenated, float32."""
+    return join_inputs(obs, params_vector(indices, names))
+
+
+def join_inputs(obs, par) -> np.ndarray:
+    """Observation vectors (N, n_obs) or (n_obs,) followed by their parameter part
+    (already normalised), float32."""
     obs = np.asarray(obs, dtype=np.float32)
-    par = params_vector(indices, names)
+    par = np.asarray(par, dtype=np.float32)
     if obs.ndim == 1:
         return np.concatenate([obs, par.reshape(-1)])
     return np.concatenate([obs, par.reshape(len(obs), -1)], axis=1)

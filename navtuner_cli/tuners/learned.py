@@ -141,22 +141,19 @@ class DQNTuner(_ModelTuner):
         self.policy = GreedyPolicy(self.net)
         self.meta = meta
         self.n_obs = int(meta["net"]["n_obs"])
-        self.held: list[int] = []  # member index per decision (space library)
+        self.held: list[int] = []  # first branch's action per decision (space library: the member)
 
     def reset(self, context: TunerContext) -> Params:
         self.held = []
         return self.actions.start(super().reset(context))
 
     def inputs(self, observation: Observation) -> np.ndarray:
-        if self.actions.kind == "bins":
-            return super().inputs(observation)
         obs = self.observation_vector(observation)
         return self.actions.inputs(obs, self.actions.current(observation.params))
 
     def act(self, observation: Observation) -> Params:
         idx = self._indices(self.inputs(observation))
-        if self.actions.kind == "members":
-            self.held.append(int(idx[0]))
+        self.held.append(int(idx[0]))
         return self.actions.decode(idx, observation.params)
 
     def _indices(self, x: np.ndarray) -> np.ndarray:

@@ -102,15 +102,15 @@ def test_default_dqn_picks_members_when_the_reward_comes_late():
 
 def test_agent_checkpoint_keeps_its_library(tmp_path):
     from navtuner_cli.learn.dqn import DQNAgent
-    from navtuner_cli.learn.rollout import policy_actions
 
     tuner = default_tuner()
     table = K.member_library(3)
     agent = DQNAgent("mlp", 512, actions.Members(table), tuner.dqn, hidden=(16,), seed=0)
     state = agent.policy_state()
-    codec = policy_actions(state, "library")
+    codec = actions.from_meta(state)
     assert isinstance(codec, actions.Members) and codec.member_names == ["member_0", "member_1", "member_2"]
-    assert isinstance(policy_actions(DQNAgent("mlp", 512, P.SPACE_2D, tuner.dqn, hidden=(16,)).policy_state(), "2d"), actions.Bins)
+    bins = actions.from_meta(DQNAgent("mlp", 512, P.SPACE_2D, tuner.dqn, hidden=(16,)).policy_state())
+    assert isinstance(bins, actions.Bins) and bins.names == P.SPACE_2D
     path = agent.save(tmp_path / "m.pt", "library", "egocircle", include_buffer=False)
     again = DQNAgent.load(path, tuner.dqn)
     assert again.names == ("member",) and again.actions.member_names == codec.member_names
