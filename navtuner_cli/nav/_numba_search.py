@@ -270,7 +270,7 @@ def repair_field(c, nx, ny, w, res, field, boxes, hk, hn, pos):
     for i in range(nb):
         ylo = min(ylo, max(boxes[i, 0], 0))
         yhi = max(yhi, min(boxes[i, 1], ny))
-    size = 0
+    size = np.int64(0)  # typed int64 from the start: one compiled _propagate
     for iy in range(ylo, yhi):
         m = 0
         for i in range(nb):
@@ -527,7 +527,7 @@ def _pairwise_sum(a):
     stack (cached numba code must not be recursive)."""
     n = a.shape[0]
     if n <= 128:
-        return _block_sum(a, 0, n)
+        return _block_sum(a, np.int64(0), n)  # not a literal 0: one compiled _block_sum
     flo = np.empty(64, dtype=np.int64)  # frames: start, length, left half done, its sum
     fn = np.empty(64, dtype=np.int64)
     fdone = np.zeros(64, dtype=np.bool_)
@@ -638,7 +638,7 @@ def plan_to_goal(
         wparent = no_cells[:, 0]
         wcell = no_cells[:, 0]
     total, expanded = astar(
-        c, nx, ny, w, res, goal, seeds, seed_g, field, True,
+        c, nx, ny, w, res, goal, seeds, seed_g, field, np.bool_(True),
         g, parent, stamp, epoch + 1, hk, hn, pos, closed,
     )  # fmt: skip
     if not total < np.inf:

@@ -125,7 +125,7 @@ def nearest_in(x, y, sorted_pts, start, nx, half, cell, max_d, bb):
     value, its point and every ring's stopping test therefore come out as without
     skipping."""
     best = max_d * max_d
-    qb = -1
+    qb = np.int64(-1)  # not a literal: one compiled _scan
     fx = (x + half) / cell
     fy = (y + half) / cell
     if not (abs(fx) < 2.0**62 and abs(fy) < 2.0**62):
@@ -198,8 +198,8 @@ def _pair(xa, ya, xb, yb, sorted_pts, start, nx, cx, cy, cell, max_d, bb):
     decides its skips and its stopping ring); the walk ends when both have stopped."""
     ba = max_d * max_d
     bq = ba
-    ia = -1
-    ib = -1
+    ia = np.int64(-1)
+    ib = np.int64(-1)
     on_a = True
     on_b = True
     rings = int(max_d / cell) + 1

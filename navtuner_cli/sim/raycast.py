@@ -107,7 +107,7 @@ def _cast(verts, start, circles, x, y, yaw, angles, cos_a, sin_a, length, out):
         if d - r > length:
             continue
         if d <= r + 1e-9 or n == 1:
-            _polygon(verts, start[i], start[i + 1], x, y, dx, dy, 0, n - 1, best, hit)
+            _polygon(verts, start[i], start[i + 1], x, y, dx, dy, np.int64(0), n - 1, best, hit)
             continue
         half = math.asin(min(1.0, r / d))
         # Direction of the centre relative to the first ray, in [0, 2 pi).

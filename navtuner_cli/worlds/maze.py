@@ -171,7 +171,7 @@ def _stacked_runs(mask):
     out = np.empty((ny * nx, 4), dtype=np.int64)
     k = 0
     for iy in range(ny):
-        x = 0
+        x = np.int64(0)  # not a literal: one compiled _is_run
         while x < nx:
             if not mask[iy, x]:
                 x += 1
