@@ -47,10 +47,16 @@ def ship(
     ] = "",
     seed: Annotated[
         list[int] | None,
-        typer.Option(help="A training seed (repeatable; default: the seed the model records)."),
+        typer.Option(
+            help="A training seed (repeatable; default: the seed the model records, else "
+            "its preset's training seed; a values file needs them given)."
+        ),
     ] = None,
     commit: Annotated[
-        str, typer.Option(help="Code commit that trained it (default: this checkout's HEAD).")
+        str, typer.Option(
+            help="Code commit that trained it (default: the study's record of the unit "
+            "that made it, else this checkout's HEAD)."
+        )
     ] = "",
     held_out: Annotated[
         list[str] | None,

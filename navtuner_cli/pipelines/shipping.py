@@ -6,7 +6,9 @@ models/<preset>/model.pt under the run folder, copied as weights only), the orac
 its best_values.json, a static preset its static_best.json. The manifest entry
 records what trained it (by default the study whose folder holds the file:
 "navtuner reproduce --scale <scale>"), the training seeds (by default the seed the
-model records), the code commit (by default this checkout's) and held-out numbers.
+model records, else its preset's training seed), the code commit (by default the one
+the study recorded for the unit that made the file, else this checkout's) and
+held-out numbers.
 """
 
 from __future__ import annotations
@@ -44,6 +46,35 @@ def head_commit() -> str:
     except (OSError, subprocess.SubprocessError):
         return ""
     return out.stdout.strip() if out.returncode == 0 else ""
+
+
+def study_commit(state: dict | None, preset: str, kind: str) -> str:
+    """The code commit that made `preset`'s file in a study (reproduce.json): that of
+    its unit (dqn/<preset>, supervised/<preset>, baselines/<preset>; the oracle's
+    best values come from the collection), else the one commit every unit ran at;
+    "" if the study does not say."""
+    units = (state or {}).get("units") or {}
+    names = {"collect"} if kind == "oracle" else {preset}
+    for key, unit in units.items():
+        if key.split("/")[-1] in names and isinstance(unit, dict) and unit.get("commit"):
+            return str(unit["commit"])
+    commits = {str(u.get("commit", "")) for u in units.values() if isinstance(u, dict)}
+    return commits.pop() if len(commits) == 1 else ""
+
+
+def training_seed(meta: dict, preset: str, kind: str, src: Path) -> int:
+    """The seed a learned tuner's file was trained with: the one its model records,
+    else the one its preset's config gives it (a DQN's tuner.dqn.train_seed, else the
+    episode seed `seed`, which also splits a supervised model's validation share)."""
+    from navtuner_cli.config import compose
+
+    if "seed" in meta:
+        return int(meta["seed"])
+    if kind not in LEARNED_KINDS:
+        raise NavTunerError(f"{src} is a values file: give the seeds that made it (--seed)")
+    cfg = compose([f"tuner={preset}"])
+    own = cfg.tuner.dqn.get("train_seed") if kind == "dqn" else None
+    return int(cfg.seed if own is None else own)
 
 
 def source_file(run_dir: Path, tuner) -> Path:
@@ -106,8 +137,8 @@ def ship(
     if tuner.kind in LEARNED_KINDS:
         expect = {"space": tuner.space, "arch": tuner.arch, "observation": tuner.observation}
         checkpoint.check_meta(meta, expect, src)  # the preset will be able to load it
+    state = _study_of(src)
     if not trained_by:
-        state = _study_of(src)
         if state is None or not state.get("scale"):
             raise NavTunerError(
                 f"{src} is not in a study folder: say what trained it (--trained-by)"
@@ -115,10 +146,8 @@ def ship(
         trained_by = f"navtuner reproduce --scale {state['scale']}"
     trained_by += note
     if not seeds:
-        if "seed" not in meta:
-            raise NavTunerError(f"{src} records no training seed: give it (--seed)")
-        seeds = [int(meta["seed"])]
-    commit = commit or head_commit()
+        seeds = [training_seed(meta, chosen, tuner.kind, src)]
+    commit = commit or study_commit(state, chosen, tuner.kind) or head_commit()
     if not commit:
         raise NavTunerError("not in a git checkout: give the code commit (--commit)")
     entry = shipped.add(

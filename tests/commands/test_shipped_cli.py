@@ -88,8 +88,6 @@ def test_ship_refuses_what_it_cannot_place(folder, tmp_path):
           "dqn_2d_warm", *PROVENANCE], "this tuner needs space='2d'"),
         (["ship", str(tmp_path / "train"), "--preset", "dqn_7d", "--commit", "x", "--seed", "1"],
          "not in a study folder: say what trained it"),
-        (["ship", str(tmp_path / "train"), "--preset", "dqn_7d", *PROVENANCE],
-         "records no training seed"),
     ]  # fmt: skip
     for args, words in cases:
         r = runner.invoke(app, args)
@@ -133,3 +131,21 @@ def test_best_of_ships_the_training_the_rule_picks_under_the_presets_name(folder
     assert entry["held_out"]["greedy_sr_final"] == {"dqn_7d": 0.56, "dqn_7d_s1": 0.62, "dqn_7d_s2": 0.6}
     r = runner.invoke(app, ["ship", str(study), "--preset", "oracle", "--best-of", "x", *PROVENANCE])
     assert r.exit_code == 2 and "--best-of picks among DQN trainings" in r.output
+
+
+def test_shipping_from_a_study_folder_records_its_scale_and_the_units_commit(folder, tmp_path):
+    study = tmp_path / "study"
+    for preset in ("dqn_7d", "dqn_7d_s2"):
+        save_dqn(study / f"train_{preset}" / "models" / preset / "model.pt", space="7d")
+    units = {"dqn/dqn_7d": {"commit": "ef" * 20}, "dqn/dqn_7d_s2": {"commit": "e2" * 20}}
+    (study / "reproduce.json").write_text(json.dumps({"scale": "paper", "units": units}))
+    for preset in ("dqn_7d", "dqn_7d_s2"):
+        r = runner.invoke(app, ["ship", str(study / f"train_{preset}"), "--preset", preset])
+        assert r.exit_code == 0, r.output
+    entries = {e["preset"]: e for e in json.loads((folder / "manifest.json").read_text())["files"]}
+    # the model records no seed: its preset's training seed (dqn_7d the episode seed 0)
+    assert entries["dqn_7d"]["commit"] == "ef" * 20 and entries["dqn_7d"]["seeds"] == [0]
+    assert entries["dqn_7d_s2"]["commit"] == "e2" * 20 and entries["dqn_7d_s2"]["seeds"] == [2]
+    assert entries["dqn_7d"]["trained_by"] == "navtuner reproduce --scale paper"
+    r = runner.invoke(app, ["ship", str(study / "train_dqn_7d"), "--preset", "oracle"])
+    assert r.exit_code == 2

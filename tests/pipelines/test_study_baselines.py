@@ -176,3 +176,17 @@ def test_the_static_unit_searches_and_writes_its_best_setting_as_a_fixed_preset(
     spec = load_spec(ovs)
     assert spec.tuner.kind == "fixed" and spec.tuner.name == "static_2d"
     assert {n: spec.tuner.params[n] for n in entry["params"]} == entry["params"]
+
+
+def test_a_shipped_file_takes_the_commit_its_study_unit_ran_at():
+    from navtuner_cli.pipelines.shipping import study_commit
+
+    state = {"units": {"collect": {"commit": "c0"}, "dqn/dqn_7d": {"commit": "d7"},
+                       "dqn/dqn_7d_s2": {"commit": "d72"}, "supervised/classifier_cnn": {"commit": "s"}}}  # fmt: skip
+    assert study_commit(state, "dqn_7d_s2", "dqn") == "d72"  # its own unit, not a prefix match
+    assert study_commit(state, "classifier_cnn", "classifier") == "s"
+    assert study_commit(state, "oracle", "oracle") == "c0"  # best values come from the collection
+    assert study_commit(state, "static_7d", "static") == ""  # no unit, and the units disagree
+    same = {"units": {"a": {"commit": "x"}, "b": {"commit": "x"}}}
+    assert study_commit(same, "static_7d", "static") == "x"
+    assert study_commit(None, "dqn_7d", "dqn") == ""
