@@ -216,7 +216,8 @@ def _headline(ev):
             if t.attrs.get("has_dsr")
             else "dSR is left out: every scene was run at one obstacle level only. "
         )
-        + f"The 2D NavTuner here is {t['tuner'].iloc[1] if len(t) > 1 else '-'}.",
+        + "".join(f"The {s} here is {n}. " for s, n in zip(t["system"], t["tuner"], strict=True)
+                  if s.endswith("NavTuner")).rstrip(),
         figure="headline",
         tables=[
             Table(

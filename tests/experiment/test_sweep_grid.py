@@ -98,7 +98,7 @@ def test_presets_expand_to_the_study_counts():
     cells = _expand("experiment=evaluation", f"sweep.axes.world=[{sorted(worlds)[0]}]")
     assert len(cells) == 1 * 5 * 2 * 50
     assert {c.axes["obstacles.fraction"] for c in cells} == {0.0, 0.25, 0.5, 0.75, 1.0}
-    assert len(_expand("experiment=smoke")) == 3 * 4
+    assert len(_expand("experiment=smoke")) == 3 * 3 * 4  # three tuners on the same problems
 
 
 def test_cells_equal_a_full_hydra_composition_of_their_overrides():
