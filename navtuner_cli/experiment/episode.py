@@ -72,32 +72,48 @@ class EpisodeRun:
     frames: list[Snapshot] = field(default_factory=list)  # animation frames, if recorded
 
 
-def compile_kernels(spec: EpisodeSpec) -> bool:
+def compile_kernels(spec: EpisodeSpec, workers: int = 1) -> bool:
     """Compile the numba kernels an episode like `spec` uses, here, unless an episode
     has done so since the package's sources last changed; True if it compiled.
 
     Worker processes load compiled kernels from numba's cache, but a kernel not yet
     in the cache is compiled by every worker that needs it, all at once: on a fresh
-    install the first parallel sweep spent about a minute per worker on it. Run in
-    the parent before the workers start, a short episode compiles each kernel once.
-    It drives with the fixed tuner (tuners have no kernels, and a learned one would
-    load its model here). A failing episode is left for the work itself to report."""
-    from dataclasses import replace
-
-    from navtuner_cli import _kernel_cache
-    from navtuner_cli.spec import TunerSpec
+    install the first parallel sweep spent about a minute per worker on it. So the
+    listed kernels (`_kernel_compile`) compile first in `workers` processes, callees
+    first and each once, and then a short episode here compiles whatever else it
+    needs and checks that the rest load. It drives with the fixed tuner (tuners have
+    no kernels, and a learned one would load its model here). A failing episode is
+    left for the work itself to report."""
+    from navtuner_cli import _kernel_cache, _kernel_compile
 
     if _kernel_cache.is_warm():
         return False
-    timeout = min(float(spec.episode.timeout), COMPILE_EPISODE_TIME)
-    episode = replace(spec.episode, timeout=timeout, record_trace=False)
-    short = replace(spec, tuner=TunerSpec(), episode=episode)
+    if workers > 1:
+        _kernel_compile.compile_all(workers)
     try:
-        simulate(short)
+        _compile_episode(spec)
     except Exception:  # noqa: BLE001 - the same episode fails again in the work, recorded there
         return False
     _kernel_cache.mark_warm()
     return True
+
+
+def _compile_episode(spec: EpisodeSpec) -> None:
+    from dataclasses import replace
+
+    from navtuner_cli.spec import TunerSpec
+
+    timeout = min(float(spec.episode.timeout), COMPILE_EPISODE_TIME)
+    episode = replace(spec.episode, timeout=timeout, record_trace=False)
+    simulate(replace(spec, tuner=TunerSpec(), episode=episode))
+
+
+def compile_episode() -> None:
+    """The short episode whose kernels `_kernel_compile` lists: the default
+    configuration's world (the training maze) with its obstacles."""
+    from navtuner_cli.config import load_spec
+
+    _compile_episode(load_spec(["obstacles.fraction=1.0"]))
 
 
 def run_episode(spec: EpisodeSpec, tuner: Tuner | None = None) -> EpisodeResult:

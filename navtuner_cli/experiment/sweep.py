@@ -280,11 +280,11 @@ def _compile_first(plan: SweepPlan, fn_path: str, progress, log) -> None:
         return
     if progress is not None:
         progress.console.print(
-            "compiling the navigation kernels once before the workers start"
-            " (the first run after an install or an update; about a minute)"
+            f"compiling the navigation kernels once, on {ex.n_jobs} cores, before the workers"
+            " start (the first run after an install or an update)"
         )
     t0 = time.perf_counter()
-    if compile_kernels(plan.todo[0].spec):
+    if compile_kernels(plan.todo[0].spec, workers=ex.n_jobs):
         log.write(f"{_now()} compiled the kernels in {time.perf_counter() - t0:.1f} s\n")
 
 

@@ -485,7 +485,8 @@ def train(
             from navtuner_cli.experiment.episode import compile_kernels
             from navtuner_cli.experiment.executors import THREAD_VARS, ignore_interrupts
 
-            compile_kernels(spec)  # here, once, rather than in every actor at the same time
+            # here, once, rather than in every actor at the same time
+            compile_kernels(spec, workers=int(cfg.actors))
             pool = ProcessPoolExecutor(
                 max_workers=int(cfg.actors),
                 env=dict.fromkeys(THREAD_VARS, "1"),
