@@ -10,7 +10,7 @@ use (seconds, once).
 
 `is_warm` / `mark_warm` record that an episode has run since the last such change,
 so the kernels it uses are in the cache: parallel work compiles them once in the
-parent first (`experiment.episode.compile_kernels`) instead of in every worker at
+parent first (`experiment.kernels.compile_kernels`) instead of in every worker at
 once.
 """
 

@@ -106,16 +106,16 @@ def test_kernels_compile_once_with_a_short_fixed_tuner_episode(tmp_path, monkeyp
     its model) and then nothing until the sources change."""
     import dataclasses
 
-    from navtuner_cli.experiment import episode
+    from navtuner_cli.experiment import episode, kernels
     from navtuner_cli.spec import EpisodeSpec, TunerSpec
 
     monkeypatch.setattr(_kernel_cache, "ROOT", _tree(tmp_path))
     ran = []
     monkeypatch.setattr(episode, "simulate", lambda spec: ran.append(spec))
     spec = EpisodeSpec(tuner=TunerSpec(name="dqn_7d", kind="dqn", space="7d"), seed=7)
-    assert episode.compile_kernels(spec) is True
-    assert episode.compile_kernels(spec) is False
+    assert kernels.compile_kernels(spec) is True
+    assert kernels.compile_kernels(spec) is False
     assert len(ran) == 1
     assert ran[0].tuner == TunerSpec() and ran[0].seed == 7
-    assert ran[0].episode.timeout == episode.COMPILE_EPISODE_TIME
+    assert ran[0].episode.timeout == kernels.COMPILE_EPISODE_TIME
     assert dataclasses.replace(ran[0], tuner=spec.tuner, episode=spec.episode) == spec

@@ -1,5 +1,5 @@
 """The kernel list that lets a fresh install compile on several cores at once
-(navtuner_cli/kernels.json, `_kernel_compile`): up to date with the kernels the
+(navtuner_cli/experiment/kernels.json, `experiment.kernels`): up to date with the kernels the
 compile episode uses, and handed out callees first, each once."""
 
 import json
@@ -9,13 +9,13 @@ from concurrent.futures import Future
 
 import pytest
 
-from navtuner_cli import _kernel_compile as KC
+from navtuner_cli.experiment import kernels as KC
 
 USED = """
 import json
 from numba.core.registry import CPUDispatcher
 import gc
-from navtuner_cli.experiment.episode import compile_episode
+from navtuner_cli.experiment.kernels import compile_episode
 compile_episode()
 out = []
 for d in gc.get_objects():
@@ -27,16 +27,25 @@ print(json.dumps(out))
 
 
 def test_the_list_names_every_kernel_of_the_compile_episode_with_its_types():
+    """A process that runs the compile episode with the kernels in the cache holds, per
+    kernel, the argument types it was called with from Python (a callee loaded inside
+    its caller's cached code shows none): each must be listed with those types, and
+    each listed kernel that no other calls must be among them. (The slow test below
+    checks the callees too, from an empty cache.)"""
     kernels = KC.read_list()
-    assert kernels, "navtuner_cli/kernels.json is missing or of another numba version"
+    assert kernels, "navtuner_cli/experiment/kernels.json is missing or of another numba version"
     listed = {(k.module, k.qualname, str(KC.decode_args(k.args))) for k in kernels}
+    called = {c for k in kernels for c in k.calls}
+    roots = {(k.module, k.qualname, str(KC.decode_args(k.args)))
+             for i, k in enumerate(kernels) if i not in called}  # fmt: skip
     out = subprocess.run([sys.executable, "-c", USED], capture_output=True, text=True, check=True)
     used = {tuple(x) for x in json.loads(out.stdout.strip().splitlines()[-1])}
-    hint = "write it again: python -m navtuner_cli._kernel_compile record"
+    hint = "write it again: python -m navtuner_cli.experiment.kernels record"
     assert used - listed == set(), f"kernels missing from the list; {hint}"
-    assert listed - used == set(), f"listed kernels the episode no longer uses; {hint}"
-    for k in kernels:  # the recorded calls point inside the list
-        assert all(0 <= c < len(kernels) and c != kernels.index(k) for c in k.calls)
+    assert roots - used == set(), f"listed kernels the episode no longer calls; {hint}"
+    for i, k in enumerate(kernels):  # the recorded calls point inside the list
+        assert all(0 <= c < len(kernels) and c != i for c in k.calls)
+        assert callable(KC.dispatcher(k).py_func)
 
 
 def test_a_list_of_another_numba_version_is_not_used(tmp_path):
@@ -102,15 +111,16 @@ def test_the_longest_chain_goes_first():
 @pytest.mark.slow
 def test_after_the_parallel_compile_the_episode_compiles_nothing(tmp_path):
     """In a fresh cache: compile_all on 2 workers, then the compile episode finds
-    every listed kernel in the cache (about half a minute to a minute)."""
+    every kernel it uses in the cache, callees included (about half a minute to a
+    minute): a listed callee whose argument types are out of date would compile here."""
     code = """
 import sys
 from numba.core import event
-from navtuner_cli import _kernel_compile as KC
+from navtuner_cli.experiment import kernels as KC
 assert KC.compile_all(2)
 rec = event.RecordingListener()
 event.register("numba:compile", rec)
-from navtuner_cli.experiment.episode import compile_episode
+from navtuner_cli.experiment.kernels import compile_episode
 compile_episode()
 mine = {ev.data["dispatcher"].py_func.__qualname__ for _, ev in rec.buffer
         if ev.is_start and ev.data["dispatcher"].py_func.__module__.startswith("navtuner_cli.")}

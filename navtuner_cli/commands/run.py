@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 from pathlib import Path
 from typing import Annotated
 
@@ -61,6 +62,7 @@ def run(
     from navtuner_cli.commands import resumable, tuner_note
     from navtuner_cli.config import load_runnable_spec
     from navtuner_cli.experiment.episode import simulate
+    from navtuner_cli.experiment.kernels import compile_kernels
 
     # the tuner's file, named on stderr (--quiet here only drops the progress bar)
     spec = load_runnable_spec(overrides or [], note=tuner_note())
@@ -72,6 +74,8 @@ def run(
     with resumable(
         "the episode was not finished and nothing was written; `{command}` runs it again"
     ):
+        # the first run after an install or an update compiles the kernels on every core
+        compile_kernels(spec, workers=os.cpu_count() or 1)
         episode = simulate(
             spec,
             snapshot_times=SNAPSHOT_TIMES if plot is not None else (),

@@ -33,9 +33,6 @@ from navtuner_cli.worlds.difficulty import measure
 
 # Progress needed to reset the no-progress clock [m].
 PROGRESS_STEP = 0.5
-# Sim time of the episode that compiles the kernels before parallel work [s]: past the
-# first tuner call and a few global replans.
-COMPILE_EPISODE_TIME = 6.0
 # Worlds kept per process (`episode_world`): a sweep runs every tuner of a cell on
 # the same seeds, and runs the episodes of one world one after the other.
 WORLD_CACHE_SIZE = 64
@@ -70,50 +67,6 @@ class EpisodeRun:
     final_pose: np.ndarray | None = None  # x, y [m], yaw [rad] where the episode ended
     commands: list = field(default_factory=list)  # (v, w) of every local cycle, in order
     frames: list[Snapshot] = field(default_factory=list)  # animation frames, if recorded
-
-
-def compile_kernels(spec: EpisodeSpec, workers: int = 1) -> bool:
-    """Compile the numba kernels an episode like `spec` uses, here, unless an episode
-    has done so since the package's sources last changed; True if it compiled.
-
-    Worker processes load compiled kernels from numba's cache, but a kernel not yet
-    in the cache is compiled by every worker that needs it, all at once: on a fresh
-    install the first parallel sweep spent about a minute per worker on it. So the
-    listed kernels (`_kernel_compile`) compile first in `workers` processes, callees
-    first and each once, and then a short episode here compiles whatever else it
-    needs and checks that the rest load. It drives with the fixed tuner (tuners have
-    no kernels, and a learned one would load its model here). A failing episode is
-    left for the work itself to report."""
-    from navtuner_cli import _kernel_cache, _kernel_compile
-
-    if _kernel_cache.is_warm():
-        return False
-    if workers > 1:
-        _kernel_compile.compile_all(workers)
-    try:
-        _compile_episode(spec)
-    except Exception:  # noqa: BLE001 - the same episode fails again in the work, recorded there
-        return False
-    _kernel_cache.mark_warm()
-    return True
-
-
-def _compile_episode(spec: EpisodeSpec) -> None:
-    from dataclasses import replace
-
-    from navtuner_cli.spec import TunerSpec
-
-    timeout = min(float(spec.episode.timeout), COMPILE_EPISODE_TIME)
-    episode = replace(spec.episode, timeout=timeout, record_trace=False)
-    simulate(replace(spec, tuner=TunerSpec(), episode=episode))
-
-
-def compile_episode() -> None:
-    """The short episode whose kernels `_kernel_compile` lists: the default
-    configuration's world (the training maze) with its obstacles."""
-    from navtuner_cli.config import load_spec
-
-    _compile_episode(load_spec(["obstacles.fraction=1.0"]))
 
 
 def run_episode(spec: EpisodeSpec, tuner: Tuner | None = None) -> EpisodeResult:

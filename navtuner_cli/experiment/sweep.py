@@ -265,9 +265,9 @@ def execute(plan: SweepPlan, *, quiet: bool = False, command: str = "") -> Sweep
 
 def _compile_first(plan: SweepPlan, fn_path: str, progress, log) -> None:
     """Before parallel workers start, compile the kernels once here (see
-    `episode.compile_kernels`), for the package's own episode functions."""
-    from navtuner_cli.experiment.episode import compile_kernels
+    `kernels.compile_kernels`), for the package's own episode functions."""
     from navtuner_cli.experiment.executors import LocalExecutor
+    from navtuner_cli.experiment.kernels import compile_kernels
 
     ex = plan.executor
     if not (

@@ -482,8 +482,8 @@ def train(
             # shares, and a sweep run later in this process must not inherit it.
             from joblib.externals.loky import ProcessPoolExecutor
 
-            from navtuner_cli.experiment.episode import compile_kernels
             from navtuner_cli.experiment.executors import THREAD_VARS, ignore_interrupts
+            from navtuner_cli.experiment.kernels import compile_kernels
 
             # here, once, rather than in every actor at the same time
             compile_kernels(spec, workers=int(cfg.actors))

@@ -79,7 +79,7 @@ def test_a_sweep_folder_is_not_a_collection(base, tmp_path, capsys):
     assert [p.name for p in (tmp_path / "runs" / "cli").iterdir()] == ["ledger.sqlite"]
 
 
-def test_oracle_without_collect_output_exit_2(tmp_path, capsys, monkeypatch):
+def test_oracle_without_collect_output_exit_2(tmp_path, capsys, monkeypatch, nothing_shipped):
     monkeypatch.chdir(tmp_path)
     missing = tmp_path / "nothing" / "best_values.json"
     code, _, err = _run(["run", "tuner=oracle", f"tuner.best_values={missing}"], capsys)

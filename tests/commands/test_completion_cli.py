@@ -45,7 +45,11 @@ def test_zsh_completion_carries_each_candidates_help(monkeypatch, capsys):
     assert '"tuner.dqn.rollouts":"training episodes in total"' in out
 
 
-def test_the_completion_script_is_on_offer(capsys):
+def test_the_completion_script_is_on_offer(capsys, monkeypatch):
+    import typer.completion
+
+    # typer finds the shell from the process tree, which a detached run may lack
+    monkeypatch.setattr(typer.completion, "_get_shell_name", lambda: "bash")
     code, out, err = _run(["--show-completion", "bash"], capsys)
     assert code == 0, err
     assert "_NAVTUNER_COMPLETE=complete_bash" in out and "complete -o default -F" in out

@@ -152,7 +152,7 @@ def test_rollout_seeds_are_fixed_by_index():
     assert rollout_seeds(1, 3) != rollout_seeds(0, 3)
 
 
-def test_warm_start_needs_best_values(tmp_path):
+def test_warm_start_needs_best_values(tmp_path, nothing_shipped):
     with pytest.raises(NavTunerError, match="best_values"):
         prepare(["tuner=dqn_2d_warm", f"paths.runs_dir={tmp_path}"])
 

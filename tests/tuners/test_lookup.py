@@ -8,13 +8,7 @@ from navtuner_cli.errors import NavTunerError
 from navtuner_cli.spec import TunerSpec
 from navtuner_cli.tuners.lookup import best_values_path, find_latest, model_path, resolve
 
-
-@pytest.fixture(autouse=True)
-def nothing_shipped(tmp_path, monkeypatch):
-    """These are lookups in the runs folder: the package's shipped files stay out."""
-    from tuner_helpers import empty_shipped_folder
-
-    empty_shipped_folder(tmp_path, monkeypatch)
+pytestmark = pytest.mark.usefixtures("nothing_shipped")  # lookups in the runs folder only
 
 
 def touch(path, mtime):

@@ -86,7 +86,7 @@ def test_uniform_world_without_obstacles(tmp_path):
     assert tuner.act(observation(0.0, 0.0)) == start == P.DEFAULTS
 
 
-def test_missing_or_bad_best_values(tmp_path):
+def test_missing_or_bad_best_values(tmp_path, nothing_shipped):
     with pytest.raises(NavTunerError, match="no best-values file"):
         OracleTuner(TunerSpec(kind="oracle", best_values=str(tmp_path / "none.json")))
     bad = tmp_path / "bad.json"

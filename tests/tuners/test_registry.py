@@ -120,10 +120,7 @@ def test_registry_refuses_duplicate_kinds():
     ]
 
 
-def test_model_backed_tuner_without_a_model(tmp_path, monkeypatch):
-    from tuner_helpers import empty_shipped_folder
-
-    empty_shipped_folder(tmp_path, monkeypatch)  # nothing trained, none shipped
+def test_model_backed_tuner_without_a_model(tmp_path, nothing_shipped):
     spec = load_spec(["tuner=classifier_mlp"]).tuner
     with pytest.raises(NavTunerError, match="no trained model for tuner 'classifier_mlp'"):
         make_tuner(spec, runs_dir=tmp_path)

@@ -28,9 +28,8 @@ def folder(tmp_path, monkeypatch):
 def trained_dqn(path, space="7d", seed=0, study=None):
     """A DQN checkpoint as a training leaves it: target net, optimiser, counters and,
     here, the replay buffer too (with a transition in it)."""
-    from navtuner_cli.learn.dqn import DQNAgent
-
     from navtuner_cli.learn import known_answer as K
+    from navtuner_cli.learn.dqn import DQNAgent
     from navtuner_cli.policy import actions
 
     names = actions.Members(K.member_library(3)) if space == "library" else P.space(space)

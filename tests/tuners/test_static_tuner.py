@@ -135,7 +135,9 @@ def test_a_bad_file_is_refused(tmp_path, table, words):
     assert words in str(err.value)
 
 
-def test_newest_file_under_runs_dir_when_unset_and_resolved_to_an_absolute_path(tmp_path):
+def test_newest_file_under_runs_dir_when_unset_and_resolved_to_an_absolute_path(
+    tmp_path, nothing_shipped
+):
     runs = tmp_path / "runs"
     spec = TunerSpec(name="static", kind="static")
     with pytest.raises(NavTunerError, match="navtuner tune-static"):

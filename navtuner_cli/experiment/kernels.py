@@ -14,7 +14,7 @@ only time, because whatever is not in the cache compiles on first use as before.
 After a change of a kernel's argument types or of what it calls, write the list
 again (tests/test_kernel_list.py fails while it is out of date):
 
-    python -m navtuner_cli._kernel_compile record
+    python -m navtuner_cli.experiment.kernels record
 """
 
 from __future__ import annotations
@@ -30,8 +30,13 @@ from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from navtuner_cli.spec import EpisodeSpec
+
 LIST_FILE = Path(__file__).resolve().parent / "kernels.json"
 PACKAGE = "navtuner_cli."
+# Sim time of the episode that compiles the kernels before parallel work [s]: past the
+# first tuner call and a few global replans.
+COMPILE_EPISODE_TIME = 6.0
 
 
 @dataclass
@@ -140,12 +145,13 @@ def compile_all(workers: int, kernels: list[Kernel] | None = None) -> bool:
     kernels = read_list() if kernels is None else kernels
     if not kernels or workers < 2:
         return False
-    from joblib.externals.loky import get_reusable_executor
+    # A pool of its own, shut down after: joblib's sweeps keep loky's shared one.
+    from joblib.externals.loky import ProcessPoolExecutor
 
     from navtuner_cli.experiment.executors import THREAD_VARS
 
     try:
-        pool = get_reusable_executor(max_workers=workers, env=dict.fromkeys(THREAD_VARS, "1"))
+        pool = ProcessPoolExecutor(max_workers=workers, env=dict.fromkeys(THREAD_VARS, "1"))
     except Exception:  # noqa: BLE001 - no pool: the kernels compile on first use
         return False
 
@@ -156,8 +162,59 @@ def compile_all(workers: int, kernels: list[Kernel] | None = None) -> bool:
     def wait(futures):
         return wait_futures(futures, return_when=FIRST_COMPLETED).done
 
-    schedule(kernels, submit, wait, workers)
+    try:
+        schedule(kernels, submit, wait, workers)
+    finally:
+        pool.shutdown(wait=True)
     return True
+
+
+# ---------------------------------------------------------------------- compiling
+
+
+def compile_kernels(spec: EpisodeSpec, workers: int = 1) -> bool:
+    """Compile the numba kernels an episode like `spec` uses, here, unless an episode
+    has done so since the package's sources last changed; True if it compiled.
+
+    Worker processes load compiled kernels from numba's cache, but a kernel not yet
+    in the cache is compiled by every worker that needs it, all at once: on a fresh
+    install the first parallel sweep spent about a minute per worker on it. So the
+    listed kernels compile first in `workers` processes, callees
+    first and each once, and then a short episode here compiles whatever else it
+    needs and checks that the rest load. It drives with the fixed tuner (tuners have
+    no kernels, and a learned one would load its model here). A failing episode is
+    left for the work itself to report."""
+    from navtuner_cli import _kernel_cache
+
+    if _kernel_cache.is_warm():
+        return False
+    if workers > 1:
+        compile_all(workers)
+    try:
+        _compile_episode(spec)
+    except Exception:  # noqa: BLE001 - the same episode fails again in the work, recorded there
+        return False
+    _kernel_cache.mark_warm()
+    return True
+
+
+def _compile_episode(spec: EpisodeSpec) -> None:
+    from dataclasses import replace
+
+    from navtuner_cli.experiment import episode as episode_module
+    from navtuner_cli.spec import TunerSpec
+
+    timeout = min(float(spec.episode.timeout), COMPILE_EPISODE_TIME)
+    episode = replace(spec.episode, timeout=timeout, record_trace=False)
+    episode_module.simulate(replace(spec, tuner=TunerSpec(), episode=episode))
+
+
+def compile_episode() -> None:
+    """The short episode whose kernels the list holds: the default
+    configuration's world (the training maze) with its obstacles."""
+    from navtuner_cli.config import load_spec
+
+    _compile_episode(load_spec(["obstacles.fraction=1.0"]))
 
 
 # ---------------------------------------------------------------------- recording
@@ -206,10 +263,15 @@ def write_list(kernels: list[Kernel], path: Path = LIST_FILE) -> Path:
 
     data = {
         "numba": numba.__version__,
-        "written_by": "python -m navtuner_cli._kernel_compile record",
+        "written_by": "python -m navtuner_cli.experiment.kernels record",
         "kernels": [
-            {"module": k.module, "qualname": k.qualname, "args": k.args,
-             "seconds": round(k.seconds, 3), "calls": sorted(k.calls)}
+            {
+                "module": k.module,
+                "qualname": k.qualname,
+                "args": k.args,
+                "seconds": round(k.seconds, 3),
+                "calls": sorted(k.calls),
+            }
             for k in kernels
         ],  # fmt: skip
     }
@@ -224,13 +286,15 @@ def _record() -> None:
 
     with tempfile.TemporaryDirectory() as cache:
         env = {**os.environ, "NUMBA_CACHE_DIR": cache}
-        subprocess.run([sys.executable, "-m", "navtuner_cli._kernel_compile", "_record_here"], env=env, check=True)
+        subprocess.run(
+            [sys.executable, "-m", "navtuner_cli.experiment.kernels", "_record_here"],
+            env=env,
+            check=True,
+        )
 
 
 def _record_here() -> None:
     from numba.core import event
-
-    from navtuner_cli.experiment.episode import compile_episode
 
     rec = event.RecordingListener()
     event.register("numba:compile", rec)
