@@ -167,7 +167,7 @@ def test_train_supervised_ctrl_c_saves_nothing_of_the_interrupted_model(crafted_
     ]  # fmt: skip
     out_dir = run / "models" / "classifier_linear"
     code, out, err = interrupt_when(args, lambda: any(out_dir.glob(".train_log.csv.*")))
-    assert code == 130
+    assert code == 130, err
     line = error_line(err)
     assert line.startswith("interrupted: classifier_linear was not saved;")
     assert "trains again" in line
