@@ -130,3 +130,27 @@ print(sorted(mine))
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env,
                          check=True)  # fmt: skip
     assert out.stdout.strip().splitlines()[-1] == "[]"
+
+
+def test_no_more_compile_processes_than_the_chain_can_use(monkeypatch):
+    made = []
+
+    class Pool:  # stands in for loky's executor: records its size, runs nothing
+        def __init__(self, max_workers, env):
+            made.append(max_workers)
+
+        def submit(self, *args):
+            f = Future()
+            f.set_result(0.0)
+            return f
+
+        def shutdown(self, wait):
+            pass
+
+    import joblib.externals.loky as loky
+
+    monkeypatch.setattr(loky, "ProcessPoolExecutor", Pool)
+    kernels = _kernels({1: [0]}, {0: 1.0})
+    assert KC.compile_all(64, kernels=kernels) is True
+    assert KC.compile_all(1, kernels=kernels) is False  # one process: first use compiles
+    assert made == [KC.MAX_WORKERS]

@@ -37,6 +37,9 @@ PACKAGE = "navtuner_cli."
 # Sim time of the episode that compiles the kernels before parallel work [s]: past the
 # first tuner call and a few global replans.
 COMPILE_EPISODE_TIME = 6.0
+# Compile processes at most: the longest chain of callers in the recorded times is a
+# quarter of their sum, so more than 4 would only wait (and each costs an interpreter).
+MAX_WORKERS = 4
 
 
 @dataclass
@@ -90,13 +93,19 @@ def compile_one(module: str, qualname: str, args: str) -> float:
     return time.perf_counter() - t0
 
 
-def priorities(kernels: list[Kernel]) -> list[float]:
-    """Each kernel's longest chain of compile seconds from it up to a kernel nothing
-    calls (itself included): the order in which ready kernels are handed out."""
+def _callers(kernels: list[Kernel]) -> list[list[int]]:
+    """Per kernel, the indices of the kernels that call it."""
     callers: list[list[int]] = [[] for _ in kernels]
     for i, k in enumerate(kernels):
         for c in k.calls:
             callers[c].append(i)
+    return callers
+
+
+def priorities(kernels: list[Kernel]) -> list[float]:
+    """Each kernel's longest chain of compile seconds from it up to a kernel nothing
+    calls (itself included): the order in which ready kernels are handed out."""
+    callers = _callers(kernels)
     memo: dict[int, float] = {}
 
     def level(i: int) -> float:
@@ -114,10 +123,7 @@ def schedule(kernels: list[Kernel], submit: Callable, wait: Callable, slots: int
     failed kernel counts as finished: its callers then compile it themselves."""
     prio = priorities(kernels)
     waiting = {i: set(k.calls) for i, k in enumerate(kernels)}
-    callers: list[list[int]] = [[] for _ in kernels]
-    for i, k in enumerate(kernels):
-        for c in k.calls:
-            callers[c].append(i)
+    callers = _callers(kernels)
     ready = [i for i, deps in waiting.items() if not deps]
     running: dict = {}
     order: list[int] = []
@@ -137,12 +143,14 @@ def schedule(kernels: list[Kernel], submit: Callable, wait: Callable, slots: int
 
 
 def compile_all(workers: int, kernels: list[Kernel] | None = None) -> bool:
-    """Compile the listed kernels in `workers` processes into numba's cache; False if
-    there is nothing to do it with (no list, one worker) or the pool failed to start."""
+    """Compile the listed kernels in `workers` processes (at most MAX_WORKERS) into
+    numba's cache; False if there is nothing to do it with (no list, one worker) or
+    the pool failed to start."""
     from concurrent.futures import FIRST_COMPLETED
     from concurrent.futures import wait as wait_futures
 
     kernels = read_list() if kernels is None else kernels
+    workers = min(workers, MAX_WORKERS)
     if not kernels or workers < 2:
         return False
     # A pool of its own, shut down after: joblib's sweeps keep loky's shared one.
