@@ -154,3 +154,34 @@ def test_no_more_compile_processes_than_the_chain_can_use(monkeypatch):
     assert KC.compile_all(64, kernels=kernels) is True
     assert KC.compile_all(1, kernels=kernels) is False  # one process: first use compiles
     assert made == [KC.MAX_WORKERS]
+
+
+def test_a_recording_gives_each_kernel_its_callees_and_its_own_seconds():
+    """Nested compile events: a package kernel's own time excludes the package kernels
+    compiled inside it, keeps numba's own overloads compiled inside it, and each
+    (kernel, types) is one entry however often it is seen."""
+    from types import SimpleNamespace
+
+    def fn(module, qualname):
+        return SimpleNamespace(py_func=SimpleNamespace(__module__=module, __qualname__=qualname))
+
+    outer = fn("navtuner_cli.nav.a", "outer")
+    inner = fn("navtuner_cli.nav.b", "inner")
+    numba_own = fn("numba.np.arrayobj", "ol_np_empty.<locals>.impl")
+
+    def ev(d, start, args=("int64",)):
+        return SimpleNamespace(data={"dispatcher": d, "args": args}, is_start=start)
+
+    buffer = [
+        (0.0, ev(outer, True)),
+        (1.0, ev(numba_own, True)), (1.5, ev(numba_own, False)),  # 0.5 s, stays outer's
+        (2.0, ev(inner, True)), (5.0, ev(inner, False)),  # 3 s, inner's own
+        (6.0, ev(outer, False)),
+        (7.0, ev(inner, True)), (8.0, ev(inner, False)),  # the same kernel and types again
+        (9.0, ev(inner, True, ("float64",))), (9.5, ev(inner, False, ("float64",))),
+    ]  # fmt: skip
+    kernels = KC.record_from_events(buffer)
+    assert [(k.qualname, KC.decode_args(k.args)) for k in kernels] == [
+        ("outer", ("int64",)), ("inner", ("int64",)), ("inner", ("float64",))]  # fmt: skip
+    assert kernels[0].calls == [1] and kernels[1].calls == [] and kernels[2].calls == []
+    assert [k.seconds for k in kernels] == [3.0, 4.0, 0.5]

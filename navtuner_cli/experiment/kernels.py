@@ -52,10 +52,6 @@ class Kernel:
     seconds: float = 0.0  # its own compile time when recorded (callees excluded)
     calls: list[int] = field(default_factory=list)  # indices of the kernels it calls
 
-    @property
-    def name(self) -> str:
-        return f"{self.module}:{self.qualname}"
-
 
 def encode_args(args) -> str:
     return base64.b64encode(pickle.dumps(tuple(args), protocol=4)).decode("ascii")
@@ -86,11 +82,9 @@ def dispatcher(kernel: Kernel):
     return obj
 
 
-def compile_one(module: str, qualname: str, args: str) -> float:
-    """In a worker: compile (or load from the cache) one kernel; its wall seconds."""
-    t0 = time.perf_counter()
+def compile_one(module: str, qualname: str, args: str) -> None:
+    """In a worker: compile one kernel into the cache (or load it from there)."""
     dispatcher(Kernel(module, qualname, args)).compile(decode_args(args))
-    return time.perf_counter() - t0
 
 
 def _callers(kernels: list[Kernel]) -> list[list[int]]:
@@ -187,9 +181,9 @@ def compile_kernels(spec: EpisodeSpec, workers: int = 1) -> bool:
     Worker processes load compiled kernels from numba's cache, but a kernel not yet
     in the cache is compiled by every worker that needs it, all at once: on a fresh
     install the first parallel sweep spent about a minute per worker on it. So the
-    listed kernels compile first in `workers` processes, callees
-    first and each once, and then a short episode here compiles whatever else it
-    needs and checks that the rest load. It drives with the fixed tuner (tuners have
+    listed kernels compile first in `workers` processes, callees first and each once,
+    and then a short episode here compiles whatever else it needs and checks that the
+    rest load. It drives with the fixed tuner (tuners have
     no kernels, and a learned one would load its model here). A failing episode is
     left for the work itself to report."""
     from navtuner_cli import _kernel_cache
@@ -281,7 +275,7 @@ def write_list(kernels: list[Kernel], path: Path = LIST_FILE) -> Path:
                 "calls": sorted(k.calls),
             }
             for k in kernels
-        ],  # fmt: skip
+        ],
     }
     return atomic.write_text(path, json.dumps(data, indent=1) + "\n")
 

@@ -62,17 +62,15 @@ def study_commit(state: dict | None, preset: str, kind: str) -> str:
     return commits.pop() if len(commits) == 1 else ""
 
 
-def training_seed(meta: dict, preset: str, kind: str, src: Path) -> int:
+def training_seed(meta: dict, cfg, kind: str, src: Path) -> int:
     """The seed a learned tuner's file was trained with: the one its model records,
-    else the one its preset's config gives it (a DQN's tuner.dqn.train_seed, else the
-    episode seed `seed`, which also splits a supervised model's validation share)."""
-    from navtuner_cli.config import compose
-
+    else the one its preset's composed config `cfg` gives it (a DQN's
+    tuner.dqn.train_seed, else the episode seed `seed`, which also splits a supervised
+    model's validation share)."""
     if "seed" in meta:
         return int(meta["seed"])
     if kind not in LEARNED_KINDS:
         raise NavTunerError(f"{src} is a values file: give the seeds that made it (--seed)")
-    cfg = compose([f"tuner={preset}"])
     own = cfg.tuner.dqn.get("train_seed") if kind == "dqn" else None
     return int(cfg.seed if own is None else own)
 
@@ -114,7 +112,8 @@ def ship(
     from navtuner_cli.policy import checkpoint, shipped
     from navtuner_cli.tuners.registry import check_spec
 
-    tuner = check_spec(to_object(compose([f"tuner={preset}"])).tuner)
+    cfg = compose([f"tuner={preset}"])
+    tuner = check_spec(to_object(cfg).tuner)
     if tuner.kind not in (*LEARNED_KINDS, "oracle", "static"):
         raise NavTunerError(f"tuner {preset} ({tuner.kind}) reads no file: nothing to ship")
     tuner = dataclasses.replace(tuner, model="", best_values="")
@@ -130,8 +129,8 @@ def ship(
                 "ties by SPL)")  # fmt: skip
         held_out = {**(held_out or {}),
                     "greedy_sr_final": {r["preset"]: r["sr"] for r in rows}}  # fmt: skip
-        other = check_spec(to_object(compose([f"tuner={chosen}"])).tuner)
-        tuner = dataclasses.replace(other, model="", best_values="")
+        cfg = compose([f"tuner={chosen}"])
+        tuner = dataclasses.replace(check_spec(to_object(cfg).tuner), model="", best_values="")
     src = source_file(Path(run_dir).expanduser(), tuner)
     meta = checkpoint.load(src, {"kind": tuner.kind})[1] if tuner.kind in LEARNED_KINDS else {}
     if tuner.kind in LEARNED_KINDS:
@@ -146,7 +145,7 @@ def ship(
         trained_by = f"navtuner reproduce --scale {state['scale']}"
     trained_by += note
     if not seeds:
-        seeds = [training_seed(meta, chosen, tuner.kind, src)]
+        seeds = [training_seed(meta, cfg, tuner.kind, src)]
     commit = commit or study_commit(state, chosen, tuner.kind) or head_commit()
     if not commit:
         raise NavTunerError("not in a git checkout: give the code commit (--commit)")
